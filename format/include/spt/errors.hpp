@@ -1,0 +1,26 @@
+// One error type for every stage: a one-line message and the sysexits-style exit code the
+// tools return (64 usage, 65 invalid data, 66 missing input, 73 cannot create, 74 I/O).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace spt {
+
+enum ExitCode : int {
+    kExitOk = 0,
+    kExitUsage = 64,
+    kExitData = 65,
+    kExitNoInput = 66,
+    kExitCantCreate = 73,
+    kExitIo = 74,
+};
+
+struct Error : std::runtime_error {
+    int exit_code;
+    Error(int code, const std::string& message) : std::runtime_error(message), exit_code(code) {}
+};
+
+[[noreturn]] inline void fail(int code, const std::string& message) { throw Error(code, message); }
+
+}  // namespace spt
