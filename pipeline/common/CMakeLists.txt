@@ -2,3 +2,5 @@
 add_library(spt_common_headers INTERFACE)
 target_include_directories(spt_common_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_common_headers INTERFACE Threads::Threads)
+target_link_libraries(spt_common_headers INTERFACE spt_document CLI11::CLI11)
+target_compile_definitions(spt_common_headers INTERFACE SPLINETREE_VERSION="${PROJECT_VERSION}")

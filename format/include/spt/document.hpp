@@ -76,6 +76,14 @@ struct Document {
 };
 
 // Rebuild child_offset/children from parent (stable: ascending child index).
-void build_children(NodeArrays& tree);
+inline void build_children(NodeArrays& tree) {
+    const std::size_t n = tree.size();
+    tree.child_offset.assign(n + 1, 0);
+    for (std::size_t i = 1; i < n; ++i) ++tree.child_offset[tree.parent[i] + 1];
+    for (std::size_t i = 0; i < n; ++i) tree.child_offset[i + 1] += tree.child_offset[i];
+    tree.children.assign(n > 0 ? n - 1 : 0, 0);
+    std::vector<std::uint32_t> fill(tree.child_offset.begin(), tree.child_offset.end() - 1);
+    for (std::size_t i = 1; i < n; ++i) tree.children[fill[tree.parent[i]]++] = static_cast<std::uint32_t>(i);
+}
 
 }  // namespace spt

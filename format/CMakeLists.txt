@@ -1,0 +1,5 @@
+# The in-memory document model (header only).
+add_library(spt_document INTERFACE)
+target_include_directories(spt_document INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(spt_document INTERFACE nlohmann_json::nlohmann_json)
+# spt_format (container reader/writer, control-point coders) is defined below.

@@ -1,0 +1,64 @@
+// The contract every splinetree tool follows: --help, --version, -q, -j/--threads; errors as
+// one line "splinetree-NAME: message" on stderr with a sysexits-style exit code.
+#pragma once
+
+#include <cstdio>
+#include <functional>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "spt/errors.hpp"
+
+#ifndef SPLINETREE_VERSION
+#define SPLINETREE_VERSION "0.0.0"
+#endif
+
+namespace spt {
+
+struct CommonOptions {
+    bool quiet = false;
+    int threads = 0;  // 0 = all cores
+};
+
+inline std::string version_text(const std::string& tool) {
+    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.0: reads 1.x, writes 1.0)";
+}
+
+// Runs a tool: `setup` declares its options on the app, `run` does the work after parsing.
+inline int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
+                    const std::function<void(CLI::App&, CommonOptions&)>& setup,
+                    const std::function<void(const CommonOptions&)>& run) {
+    CLI::App app{description, "splinetree-" + tool};
+    CommonOptions common;
+    app.set_version_flag("--version", version_text(tool));
+    app.add_flag("-q,--quiet", common.quiet, "Print nothing but errors");
+    app.add_option("-j,--threads", common.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+    setup(app, common);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::cerr << "splinetree-" << tool << ": " << e.what() << " (see --help)\n";
+        return kExitUsage;
+    }
+    try {
+        run(common);
+    } catch (const Error& e) {
+        std::cerr << "splinetree-" << tool << ": " << e.what() << "\n";
+        return e.exit_code;
+    } catch (const std::bad_alloc&) {
+        std::cerr << "splinetree-" << tool << ": out of memory\n";
+        return kExitIo;
+    } catch (const std::exception& e) {
+        std::cerr << "splinetree-" << tool << ": " << e.what() << "\n";
+        return kExitData;
+    }
+    return kExitOk;
+}
+
+}  // namespace spt
