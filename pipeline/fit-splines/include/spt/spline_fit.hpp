@@ -1,0 +1,85 @@
+// Per-branch B-spline fitting of medial-axis samples (x, y, r) (DESIGN.md 4.3).
+//
+// Every spline is clamped with uniform knots, exactly as evaluated by spt/bspline.hpp, so only the
+// degree and the control points need to be stored. Samples get chord-length parameters; the first
+// and last control points are the first and last samples (end points interpolated exactly, so
+// branches meeting at a junction keep identical end points); the interior control points are the
+// least-squares solution of one banded normal-equations system shared by x, y and r. The number of
+// control points grows until both the largest sample-to-curve distance (Newton projection) and the
+// largest radius deviation are within tolerance; a branch that still fails at the control-point cap
+// is split at a sample (both pieces contain it, so the rebuilt shape has no gap) and each piece is
+// fitted on its own.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace spt {
+
+struct FitParams {
+    double tolerance_px = 1.45;         // max distance of a sample (x, y) to the curve
+    double radius_tolerance_px = 1.0;   // max |r_sample - r(t*)| at the projection t*
+    int max_degree = 3;                 // clamped to [1, 3]
+    int max_control_points = 12;        // per spline; more is done by splitting the branch
+};
+
+// Splines in structure-of-arrays form: spline s has degree[s] and control points
+// [spline_cp_offset[s], spline_cp_offset[s + 1]) of x, y, r.
+struct SplineList {
+    std::vector<std::uint8_t> degree;
+    std::vector<std::uint32_t> spline_cp_offset{0};
+    std::vector<float> x, y, r;
+
+    std::size_t size() const { return degree.size(); }
+    int control_points(std::size_t s) const {
+        return static_cast<int>(spline_cp_offset[s + 1] - spline_cp_offset[s]);
+    }
+    void clear() {
+        degree.clear();
+        spline_cp_offset.assign(1, 0);
+        x.clear();
+        y.clear();
+        r.clear();
+    }
+};
+
+// Reusable buffers; one per thread. Contents are meaningless between calls.
+struct FitScratch {
+    std::vector<double> px, py, pr;     // cleaned samples of the branch
+    std::vector<double> t;              // sample parameters of the current piece
+    std::vector<double> band;           // banded normal matrix / its Cholesky factor
+    std::vector<double> bx, by, br;     // right-hand sides / solutions
+    std::vector<float> cx, cy, cr;      // control points of the current trial
+    std::vector<float> kx, ky, kr;      // control points of the best accepted trial
+    std::vector<double> d1, d2;         // derivative control points (x, y interleaved)
+};
+
+struct FitStats {
+    double max_position_error = 0.0;  // px, sample to the nearest curve point
+    double max_radius_error = 0.0;    // px, at that nearest point (max_fit_error) or at t* (fitter)
+    // max_fit_error only: max over samples of min over curve points of
+    // max(|C_xy - s_xy| / tolerance_px, |C_r - s_r| / radius_tolerance_px); <= 1 means some curve
+    // point is within both tolerances of every sample (robust where the curve nearly touches itself,
+    // so that the nearest point in (x, y) is on another stretch of the curve).
+    double max_combined_error = 0.0;
+    std::size_t worst_sample = 0;     // index of the sample with the largest position error
+};
+
+// Fits the n samples of one branch and appends one or more splines to `out` (several when the
+// branch had to be split; consecutive pieces share their end points). Non-finite samples are
+// dropped. n == 0 appends nothing; a single (or n identical) sample(s) give a degree-0 spline with
+// one control point (a disc). Never produces more control points than samples, never NaN/inf.
+void fit_branch(const float* x, const float* y, const float* r, std::size_t n, const FitParams& params,
+                FitScratch& scratch, SplineList& out);
+
+// Error of the splines [first, first + count) of `list` against n samples, independent of the
+// fitter: every sample is matched to the nearest point of the curves found by dense sampling
+// (`samples_per_span` per knot span) refined by Newton steps; the radius error is taken at that
+// point; the combined error (see FitStats) uses the tolerances of `params`. Meant for tests and
+// diagnostics (cost O(n * total curve samples)).
+FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t count, const float* x,
+                       const float* y, const float* r, std::size_t n, const FitParams& params = {},
+                       int samples_per_span = 32);
+
+}  // namespace spt

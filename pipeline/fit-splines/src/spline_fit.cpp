@@ -1,0 +1,474 @@
+#include "spt/spline_fit.hpp"
+
+#include <spt/bspline.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace spt {
+namespace {
+
+constexpr int kBand = kMaxSplineDegree + 1;
+
+// Non-zero basis functions at t of the uniform clamped spline (n control points, degree p);
+// returns the index of the first control point they multiply.
+inline int basis_at(double t, int n, int p, double* b) {
+    const int span = clamped_span(t, n, p);
+    clamped_basis(t, span, n, p, b);
+    return span - p;
+}
+
+// Control points (x, y interleaved) of the derivative of a uniform clamped spline. The derivative
+// of the (n, p) spline is the uniform clamped (n - 1, p - 1) spline with these points (its knot
+// vector is the original one without the first and last knot, which is again uniform clamped).
+template <class T>
+void derivative_points(const T* px, const T* py, std::ptrdiff_t stride, int n, int p, double* out) {
+    for (int i = 0; i + 1 < n; ++i) {
+        const double du = clamped_knot(i + p + 1, n, p) - clamped_knot(i + 1, n, p);
+        const double f = du > 0.0 ? static_cast<double>(p) / du : 0.0;
+        out[2 * i] = f * (static_cast<double>(px[(i + 1) * stride]) - static_cast<double>(px[i * stride]));
+        out[2 * i + 1] = f * (static_cast<double>(py[(i + 1) * stride]) - static_cast<double>(py[i * stride]));
+    }
+}
+
+// A trial spline plus its first and second derivative control points, ready for projection.
+struct CurveView {
+    int p = 0, n = 0;
+    const float* cx = nullptr;
+    const float* cy = nullptr;
+    const float* cr = nullptr;
+    const double* d1 = nullptr;  // n - 1 points, degree p - 1 (valid when p >= 1)
+    const double* d2 = nullptr;  // n - 2 points, degree p - 2 (valid when p >= 2)
+};
+
+struct CurvePoint {
+    double x, y, dx, dy, ddx, ddy;
+};
+
+CurvePoint eval_xy(const CurveView& c, double t) {
+    std::array<double, kBand> b{};
+    CurvePoint q{0, 0, 0, 0, 0, 0};
+    int f = basis_at(t, c.n, c.p, b.data());
+    for (int k = 0; k <= c.p; ++k) {
+        q.x += b[k] * c.cx[f + k];
+        q.y += b[k] * c.cy[f + k];
+    }
+    if (c.p >= 1) {
+        f = basis_at(t, c.n - 1, c.p - 1, b.data());
+        for (int k = 0; k < c.p; ++k) {
+            q.dx += b[k] * c.d1[2 * (f + k)];
+            q.dy += b[k] * c.d1[2 * (f + k) + 1];
+        }
+    }
+    if (c.p >= 2) {
+        f = basis_at(t, c.n - 2, c.p - 2, b.data());
+        for (int k = 0; k + 1 < c.p; ++k) {
+            q.ddx += b[k] * c.d2[2 * (f + k)];
+            q.ddy += b[k] * c.d2[2 * (f + k) + 1];
+        }
+    }
+    return q;
+}
+
+double eval_r(const CurveView& c, double t) {
+    std::array<double, kBand> b{};
+    const int f = basis_at(t, c.n, c.p, b.data());
+    double r = 0.0;
+    for (int k = 0; k <= c.p; ++k) r += b[k] * c.cr[f + k];
+    return r;
+}
+
+// Local projection of (sx, sy) onto the curve by Newton steps on |C(t) - s|^2 from t0.
+// Returns the best parameter seen and its squared distance.
+std::pair<double, double> project(const CurveView& c, double sx, double sy, double t0, int steps) {
+    double t = t0, best_t = t0, best_d2 = std::numeric_limits<double>::infinity();
+    for (int it = 0;; ++it) {
+        const CurvePoint q = eval_xy(c, t);
+        const double ex = q.x - sx, ey = q.y - sy;
+        const double d2 = ex * ex + ey * ey;
+        if (d2 < best_d2) {
+            best_d2 = d2;
+            best_t = t;
+        }
+        if (it == steps || c.p == 0) break;
+        const double g = q.dx * ex + q.dy * ey;
+        const double speed2 = q.dx * q.dx + q.dy * q.dy;
+        double h = speed2 + q.ddx * ex + q.ddy * ey;
+        if (!(h > 0.25 * speed2)) h = speed2;  // keep the step a descent step (Gauss-Newton)
+        if (!(h > 1e-300)) break;
+        const double tn = std::clamp(t - g / h, 0.0, 1.0);
+        if (!std::isfinite(tn) || std::abs(tn - t) < 1e-13) break;
+        t = tn;
+    }
+    return {best_t, best_d2};
+}
+
+struct Fitter {
+    const FitParams& prm;
+    FitScratch& s;
+    SplineList& out;
+    int max_degree;
+
+    // Chord-length parameters of samples [a, b] into s.t (uniform when the piece has no length).
+    void parametrize(std::size_t a, std::size_t b) {
+        const std::size_t m = b - a + 1;
+        s.t.resize(m);
+        s.t[0] = 0.0;
+        double len = 0.0;
+        for (std::size_t i = 1; i < m; ++i) {
+            len += std::hypot(s.px[a + i] - s.px[a + i - 1], s.py[a + i] - s.py[a + i - 1]);
+            s.t[i] = len;
+        }
+        if (len > 0.0 && std::isfinite(len)) {
+            for (std::size_t i = 1; i < m; ++i) s.t[i] /= len;
+        } else {
+            for (std::size_t i = 1; i < m; ++i) s.t[i] = static_cast<double>(i) / static_cast<double>(m - 1);
+        }
+        s.t[m - 1] = 1.0;
+    }
+
+    // Least-squares control points for samples [a, b] with parameters s.t, end points fixed.
+    void solve(std::size_t a, std::size_t b, int p, int ncp) {
+        s.cx.resize(ncp);
+        s.cy.resize(ncp);
+        s.cr.resize(ncp);
+        const int last = ncp - 1;
+        s.cx[0] = static_cast<float>(s.px[a]);
+        s.cy[0] = static_cast<float>(s.py[a]);
+        s.cr[0] = static_cast<float>(s.pr[a]);
+        s.cx[last] = static_cast<float>(s.px[b]);
+        s.cy[last] = static_cast<float>(s.py[b]);
+        s.cr[last] = static_cast<float>(s.pr[b]);
+        const int u = ncp - 2;  // unknowns: control points 1 .. ncp - 2
+        if (u <= 0) return;
+        const int w = p + 1;
+        s.band.assign(static_cast<std::size_t>(u) * w, 0.0);  // (row j, col j - d) at j * w + d
+        s.bx.assign(u, 0.0);
+        s.by.assign(u, 0.0);
+        s.br.assign(u, 0.0);
+        const double fx[2] = {s.px[a], s.px[b]}, fy[2] = {s.py[a], s.py[b]}, fr[2] = {s.pr[a], s.pr[b]};
+        const std::size_t m = b - a + 1;
+        std::array<double, kBand> bs{};
+        for (std::size_t i = 0; i < m; ++i) {
+            const int f = basis_at(s.t[i], ncp, p, bs.data());
+            const double sx = s.px[a + i], sy = s.py[a + i], sr = s.pr[a + i];
+            for (int k = 0; k <= p; ++k) {
+                const int ck = f + k;
+                if (ck == 0 || ck == last) continue;
+                const int row = ck - 1;
+                const double bk = bs[k];
+                double rx = bk * sx, ry = bk * sy, rr = bk * sr;
+                for (int l = 0; l <= p; ++l) {
+                    const int cl = f + l;
+                    const double v = bk * bs[l];
+                    if (cl == 0 || cl == last) {
+                        const int e = cl == 0 ? 0 : 1;
+                        rx -= v * fx[e];
+                        ry -= v * fy[e];
+                        rr -= v * fr[e];
+                    } else if (l <= k) {
+                        s.band[static_cast<std::size_t>(row) * w + (k - l)] += v;
+                    }
+                }
+                s.bx[row] += rx;
+                s.by[row] += ry;
+                s.br[row] += rr;
+            }
+        }
+        // Tiny first-difference penalty lambda * sum |Q_{i+1} - Q_i|^2: makes the system positive
+        // definite even when a knot span holds no sample (duplicates, clustered parameters).
+        const double lambda = 1e-9 * std::max(1.0, static_cast<double>(m) / ncp);
+        for (int j = 0; j < u; ++j) {
+            s.band[static_cast<std::size_t>(j) * w] += 2.0 * lambda;
+            if (j > 0) s.band[static_cast<std::size_t>(j) * w + 1] -= lambda;
+        }
+        s.bx[0] += lambda * fx[0];
+        s.by[0] += lambda * fy[0];
+        s.br[0] += lambda * fr[0];
+        s.bx[u - 1] += lambda * fx[1];
+        s.by[u - 1] += lambda * fy[1];
+        s.br[u - 1] += lambda * fr[1];
+        // Banded Cholesky A = L L^T in place.
+        double* L = s.band.data();
+        for (int j = 0; j < u; ++j) {
+            const int k0 = std::max(0, j - p);
+            for (int k = k0; k <= j; ++k) {
+                double v = L[static_cast<std::size_t>(j) * w + (j - k)];
+                for (int l = std::max(k0, k - p); l < k; ++l)
+                    v -= L[static_cast<std::size_t>(j) * w + (j - l)] * L[static_cast<std::size_t>(k) * w + (k - l)];
+                if (k == j) {
+                    L[static_cast<std::size_t>(j) * w] = std::sqrt(std::max(v, 1e-300));
+                } else {
+                    L[static_cast<std::size_t>(j) * w + (j - k)] = v / L[static_cast<std::size_t>(k) * w];
+                }
+            }
+        }
+        for (double* rhs : {s.bx.data(), s.by.data(), s.br.data()}) {
+            for (int j = 0; j < u; ++j) {  // L z = rhs
+                double v = rhs[j];
+                for (int k = std::max(0, j - p); k < j; ++k) v -= L[static_cast<std::size_t>(j) * w + (j - k)] * rhs[k];
+                rhs[j] = v / L[static_cast<std::size_t>(j) * w];
+            }
+            for (int j = u - 1; j >= 0; --j) {  // L^T q = z
+                double v = rhs[j];
+                for (int k = j + 1; k <= std::min(u - 1, j + p); ++k)
+                    v -= L[static_cast<std::size_t>(k) * w + (k - j)] * rhs[k];
+                rhs[j] = v / L[static_cast<std::size_t>(j) * w];
+            }
+        }
+        for (int j = 0; j < u; ++j) {
+            const double tj = static_cast<double>(j + 1) / last;
+            const auto lerp = [tj](double e0, double e1) { return e0 + (e1 - e0) * tj; };
+            const double qx = std::isfinite(s.bx[j]) ? s.bx[j] : lerp(fx[0], fx[1]);
+            const double qy = std::isfinite(s.by[j]) ? s.by[j] : lerp(fy[0], fy[1]);
+            const double qr = std::isfinite(s.br[j]) ? s.br[j] : lerp(fr[0], fr[1]);
+            constexpr double big = 1e30;
+            s.cx[j + 1] = static_cast<float>(std::clamp(qx, -big, big));
+            s.cy[j + 1] = static_cast<float>(std::clamp(qy, -big, big));
+            s.cr[j + 1] = static_cast<float>(std::clamp(qr, 0.0, big));
+        }
+    }
+
+    // Line from the first to the last sample of [a, b] into s.cx/cy/cr (degree 1, 2 points).
+    void line(std::size_t a, std::size_t b) { solve(a, b, 1, 2); }
+
+    // Errors of the trial spline in s.c* against samples [a, b]. With early_exit, stops at the
+    // first sample beyond a tolerance (the result then only tells pass/fail).
+    FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit) {
+        CurveView c;
+        c.p = p;
+        c.n = ncp;
+        c.cx = s.cx.data();
+        c.cy = s.cy.data();
+        c.cr = s.cr.data();
+        s.d1.resize(2 * static_cast<std::size_t>(std::max(ncp - 1, 1)));
+        s.d2.resize(2 * static_cast<std::size_t>(std::max(ncp - 2, 1)));
+        if (p >= 1) derivative_points(s.cx.data(), s.cy.data(), 1, ncp, p, s.d1.data());
+        if (p >= 2) derivative_points(s.d1.data(), s.d1.data() + 1, 2, ncp - 1, p - 1, s.d2.data());
+        c.d1 = s.d1.data();
+        c.d2 = s.d2.data();
+        FitStats st;
+        const double tol2 = prm.tolerance_px * prm.tolerance_px;
+        double worst2 = 0.0;
+        const std::size_t m = b - a + 1;
+        for (std::size_t i = 0; i < m; ++i) {
+            const auto [tp, d2] = project(c, s.px[a + i], s.py[a + i], s.t[i], 4);
+            const double er = std::abs(eval_r(c, tp) - s.pr[a + i]);
+            if (d2 > worst2) {
+                worst2 = d2;
+                st.worst_sample = i;
+            }
+            st.max_radius_error = std::max(st.max_radius_error, er);
+            if (early_exit && (d2 > tol2 || er > prm.radius_tolerance_px)) {
+                st.max_position_error = std::sqrt(worst2);
+                return st;
+            }
+        }
+        st.max_position_error = std::sqrt(worst2);
+        return st;
+    }
+
+    bool ok(const FitStats& st) const {
+        return st.max_position_error <= prm.tolerance_px && st.max_radius_error <= prm.radius_tolerance_px;
+    }
+
+    void emit(int p, const std::vector<float>& x, const std::vector<float>& y, const std::vector<float>& r,
+              int ncp) {
+        out.degree.push_back(static_cast<std::uint8_t>(p));
+        out.x.insert(out.x.end(), x.begin(), x.begin() + ncp);
+        out.y.insert(out.y.end(), y.begin(), y.begin() + ncp);
+        out.r.insert(out.r.end(), r.begin(), r.begin() + ncp);
+        out.spline_cp_offset.push_back(static_cast<std::uint32_t>(out.x.size()));
+    }
+
+    // Fits samples [a, b] (b > a), splitting when the control-point cap is not enough.
+    void piece(std::size_t a, std::size_t b) {
+        const std::size_t m = b - a + 1;
+        parametrize(a, b);
+        line(a, b);
+        if (m == 2 || ok(measure(a, b, 1, 2, true))) {
+            emit(1, s.cx, s.cy, s.cr, 2);
+            return;
+        }
+        const int p = static_cast<int>(std::min<std::size_t>(max_degree, m - 1));
+        const int cap = static_cast<int>(std::min<std::size_t>(
+            static_cast<std::size_t>(std::max(prm.max_control_points, p + 1)), m));
+        int fail = 2;  // largest count known to fail (the line)
+        int good = 0;  // smallest count known to pass, its points in s.k*
+        const auto attempt = [&](int ncp) {
+            solve(a, b, p, ncp);
+            if (ok(measure(a, b, p, ncp, true))) {
+                good = ncp;
+                s.kx = s.cx;
+                s.ky = s.cy;
+                s.kr = s.cr;
+                return true;
+            }
+            fail = ncp;
+            return false;
+        };
+        for (int ncp = std::max(p + 1, 3);;) {
+            if (ncp > cap) break;
+            if (attempt(ncp)) break;
+            if (ncp == cap) break;
+            ncp = std::min(cap, 2 * ncp);
+        }
+        if (good) {
+            while (good - fail > 1) attempt(fail + (good - fail) / 2);
+            emit(p, s.kx, s.ky, s.kr, good);
+            return;
+        }
+        // Not even the cap suffices (or m is tiny): split at the worst sample of the cap fit, kept
+        // within the middle half so the recursion depth stays logarithmic.
+        std::size_t split = m / 2;
+        if (cap >= 3) {
+            solve(a, b, p, cap);
+            split = measure(a, b, p, cap, false).worst_sample;
+        }
+        const std::size_t lo = std::max<std::size_t>(1, m / 4), hi = std::min(m - 2, (3 * m) / 4);
+        split = std::clamp(split, lo, std::max(lo, hi));
+        piece(a, a + split);
+        piece(a + split, b);
+    }
+};
+
+}  // namespace
+
+void fit_branch(const float* x, const float* y, const float* r, std::size_t n, const FitParams& params,
+                FitScratch& scratch, SplineList& out) {
+    FitScratch& s = scratch;
+    s.px.clear();
+    s.py.clear();
+    s.pr.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(x[i]) || !std::isfinite(y[i]) || !std::isfinite(r[i])) continue;
+        s.px.push_back(x[i]);
+        s.py.push_back(y[i]);
+        s.pr.push_back(std::max(0.0f, r[i]));
+    }
+    const std::size_t m = s.px.size();
+    if (m == 0) return;
+    bool all_same = true;
+    for (std::size_t i = 1; i < m && all_same; ++i)
+        all_same = s.px[i] == s.px[0] && s.py[i] == s.py[0] && s.pr[i] == s.pr[0];
+    if (all_same) {
+        out.degree.push_back(0);
+        out.x.push_back(static_cast<float>(s.px[0]));
+        out.y.push_back(static_cast<float>(s.py[0]));
+        out.r.push_back(static_cast<float>(s.pr[0]));
+        out.spline_cp_offset.push_back(static_cast<std::uint32_t>(out.x.size()));
+        return;
+    }
+    Fitter f{params, s, out, std::clamp(params.max_degree, 1, kMaxSplineDegree)};
+    f.piece(0, m - 1);
+}
+
+FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t count, const float* x,
+                       const float* y, const float* r, std::size_t n, const FitParams& params,
+                       int samples_per_span) {
+    const double itol = 1.0 / std::max(params.tolerance_px, 1e-12);
+    const double irtol = 1.0 / std::max(params.radius_tolerance_px, 1e-12);
+    FitStats st;
+    samples_per_span = std::max(samples_per_span, 1);
+    std::vector<double> d1, d2;
+    struct Prepared {
+        CurveView c;
+        std::size_t d1_off, d2_off;
+    };
+    std::vector<Prepared> curves;
+    for (std::size_t sp = first; sp < first + count && sp < list.size(); ++sp) {
+        Prepared pr{};
+        pr.c.p = list.degree[sp];
+        pr.c.n = list.control_points(sp);
+        const std::size_t o = list.spline_cp_offset[sp];
+        pr.c.cx = list.x.data() + o;
+        pr.c.cy = list.y.data() + o;
+        pr.c.cr = list.r.data() + o;
+        pr.d1_off = d1.size();
+        pr.d2_off = d2.size();
+        const int nn = pr.c.n, p = pr.c.p;
+        if (p >= 1) {
+            d1.resize(d1.size() + 2 * (nn - 1));
+            derivative_points(pr.c.cx, pr.c.cy, 1, nn, p, d1.data() + pr.d1_off);
+            if (p >= 2) {
+                d2.resize(d2.size() + 2 * (nn - 2));
+                derivative_points(d1.data() + pr.d1_off, d1.data() + pr.d1_off + 1, 2, nn - 1, p - 1,
+                                  d2.data() + pr.d2_off);
+            }
+        }
+        curves.push_back(pr);
+    }
+    for (auto& pr : curves) {
+        pr.c.d1 = d1.data() + pr.d1_off;
+        pr.c.d2 = d2.data() + pr.d2_off;
+    }
+    double worst2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        double best2 = std::numeric_limits<double>::infinity(), best_r = 0.0;
+        double best_comb = std::numeric_limits<double>::infinity();
+        for (const Prepared& pr : curves) {
+            const int spans = std::max(1, pr.c.n - pr.c.p);
+            const int total = spans * samples_per_span;
+            const auto comb = [&](double t) {
+                const CurvePoint q = eval_xy(pr.c, t);
+                const double d = std::hypot(q.x - x[i], q.y - y[i]) * itol;
+                return std::max(d, std::abs(eval_r(pr.c, t) - r[i]) * irtol);
+            };
+            double bt = 0.0, bd = std::numeric_limits<double>::infinity();
+            double ct = 0.0, cd = std::numeric_limits<double>::infinity();
+            for (int k = 0; k <= total; ++k) {
+                const double t = static_cast<double>(k) / total;
+                const CurvePoint q = eval_xy(pr.c, t);
+                const double d = (q.x - x[i]) * (q.x - x[i]) + (q.y - y[i]) * (q.y - y[i]);
+                if (d < bd) {
+                    bd = d;
+                    bt = t;
+                }
+                const double e = std::max(std::sqrt(d) * itol, std::abs(eval_r(pr.c, t) - r[i]) * irtol);
+                if (e < cd) {
+                    cd = e;
+                    ct = t;
+                }
+            }
+            // Golden-section refinement of the combined error around the best grid point.
+            double lo = std::max(0.0, ct - 1.0 / total), hi = std::min(1.0, ct + 1.0 / total);
+            constexpr double g = 0.6180339887498949;
+            double m1 = hi - g * (hi - lo), m2 = lo + g * (hi - lo);
+            double f1 = comb(m1), f2 = comb(m2);
+            for (int it = 0; it < 40; ++it) {
+                if (f1 < f2) {
+                    hi = m2;
+                    m2 = m1;
+                    f2 = f1;
+                    m1 = hi - g * (hi - lo);
+                    f1 = comb(m1);
+                } else {
+                    lo = m1;
+                    m1 = m2;
+                    f1 = f2;
+                    m2 = lo + g * (hi - lo);
+                    f2 = comb(m2);
+                }
+            }
+            best_comb = std::min({best_comb, cd, f1, f2});
+            const auto [tp, d2p] = project(pr.c, x[i], y[i], bt, 8);
+            if (d2p < best2) {
+                best2 = d2p;
+                best_r = eval_r(pr.c, tp);
+            }
+        }
+        if (!std::isfinite(best2)) continue;
+        if (best2 > worst2) {
+            worst2 = best2;
+            st.worst_sample = i;
+        }
+        st.max_radius_error = std::max(st.max_radius_error, std::abs(best_r - r[i]));
+        st.max_combined_error = std::max(st.max_combined_error, best_comb);
+    }
+    st.max_position_error = std::sqrt(worst2);
+    return st;
+}
+
+}  // namespace spt
