@@ -30,6 +30,8 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 set(SPLINETREE_VERSION ${PROJECT_VERSION})
 include(GNUInstallDirs)
+# Every executable lands in build/bin, so `splinetree STAGE` finds its stages before install too.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_subdirectory(format)
 add_subdirectory(pipeline)
