@@ -1,6 +1,7 @@
 // Reading and writing .spt containers (byte layout: format/SPEC.md).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -26,5 +27,34 @@ void write_container(const Document& doc, const std::string& path);
 // Whole-file helpers shared by every tool (same "-" and atomic-rename rules).
 std::vector<std::uint8_t> read_file_bytes(const std::string& path);
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes);
+
+// The chunk table of a container, without decoding payloads (header and every chunk's checksum
+// are verified; the same errors as deserialize for a damaged layout). For `inspect`.
+struct ChunkInfo {
+    std::string type;              // 4 characters, e.g. "TREE", "END "
+    std::uint64_t offset = 0;      // of the chunk header in the file
+    std::uint32_t flags = 0;       // bit 0: payload is zstd-compressed
+    std::uint64_t stored_length = 0;
+    std::uint64_t raw_length = 0;
+    bool critical = false;         // first letter uppercase
+    bool known = false;            // a chunk type this reader understands
+};
+struct ContainerInfo {
+    std::uint16_t major = 0, minor = 0;
+    std::uint64_t required_features = 0;
+    std::vector<ChunkInfo> chunks;
+};
+ContainerInfo list_chunks(std::span<const std::uint8_t> bytes, const std::string& name);
+
+// Byte offsets of the fixed parts (SPEC.md): header size, chunk header and trailer sizes.
+inline constexpr std::size_t kHeaderSize = 28;
+inline constexpr std::size_t kChunkHeaderSize = 24;
+inline constexpr std::size_t kChunkTrailerSize = 8;
+// Low-level helper for tests and tools: append one chunk (type, flags, payload stored as is)
+// with its checksum, exactly as the writer does.
+void append_chunk(std::vector<std::uint8_t>& out, const char type[4], std::uint32_t flags,
+                  std::span<const std::uint8_t> stored, std::uint64_t raw_length);
+// A header with the given version and feature bits (checksum filled in).
+std::vector<std::uint8_t> make_header(std::uint16_t major, std::uint16_t minor, std::uint64_t features);
 
 }  // namespace spt

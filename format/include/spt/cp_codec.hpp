@@ -1,0 +1,51 @@
+// Coders for quantized spline control points: arrays of integer (x, y, r) triples, stored
+// interleaved (x0, y0, r0, x1, y1, r1, ...), in grid units of Document::quant_step pixels.
+// Both coders are exact and keep order and count. Byte layouts: format/SPEC.md section 6.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace spt {
+
+// Identifiers stored in the packed SPLN form (one byte).
+enum class CpCoder : std::uint8_t {
+    DeltaZstd = 0,      // zigzag deltas per component, LEB128 varints, planar, zstd
+    DracoInt = 1,       // Draco point cloud, INT32 POSITION attribute, sequential, no quantization
+    DracoQuantized = 2, // Draco point cloud, FLOAT32 POSITION, explicit quantization on the integer grid
+};
+
+const char* cp_coder_name(CpCoder coder);
+
+// Largest magnitude of a quantized coordinate that the coders accept (|v| <= kCpMaxAbs).
+inline constexpr std::int32_t kCpMaxAbs = (1 << 23) - 1;
+
+// Delta + zstd. decode_* need the expected triple count and throw spt::Error(kExitData, what)
+// (message without file/chunk prefix) on any malformed input.
+std::vector<std::uint8_t> encode_cp_delta_zstd(std::span<const std::int32_t> xyr);
+std::vector<std::int32_t> decode_cp_delta_zstd(std::span<const std::uint8_t> bytes, std::size_t count);
+
+// Draco point cloud coders. Return an empty vector when Draco cannot code the input (e.g. zero
+// points, or values outside the coder's exact range); the caller then uses another coder.
+std::vector<std::uint8_t> encode_cp_draco_int(std::span<const std::int32_t> xyr);
+std::vector<std::uint8_t> encode_cp_draco_quantized(std::span<const std::int32_t> xyr);
+// Decodes either Draco form (the stream says which attribute type it holds).
+std::vector<std::int32_t> decode_cp_draco(std::span<const std::uint8_t> bytes, std::size_t count);
+
+// Encode with every coder and keep the smallest (ties: lowest CpCoder value). Deterministic.
+struct CpEncoded {
+    CpCoder coder = CpCoder::DeltaZstd;
+    std::vector<std::uint8_t> bytes;
+};
+CpEncoded encode_cp_best(std::span<const std::int32_t> xyr);
+std::vector<std::int32_t> decode_cp(CpCoder coder, std::span<const std::uint8_t> bytes, std::size_t count);
+
+// {"draco": "1.5.5", "zstd": "1.5.4", "xxhash": "0.8.1", "format": "1.0"} for META provenance.
+nlohmann::json codec_versions();
+
+}  // namespace spt

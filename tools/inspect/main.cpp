@@ -1,0 +1,37 @@
+// splinetree-inspect FILE [--json] [--node ID] [--channel C]
+#include <iostream>
+
+#include "spt/cli.hpp"
+#include "spt/container.hpp"
+#include "spt/inspect.hpp"
+
+int main(int argc, char** argv) {
+    std::string file;
+    bool json = false;
+    std::int64_t node = -1;
+    std::string channel;
+    return spt::run_tool(
+        argc, argv, "inspect", "Print the header, chunks, channels and node attributes of a .spt container",
+        [&](CLI::App& app, spt::CommonOptions&) {
+            app.add_option("file", file, "Container to inspect (- = stdin)")->required();
+            app.add_flag("--json", json, "Print JSON (schemas/inspect.schema.json)");
+            app.add_option("--node", node, "Print this node's attributes, branches and splines")->check(CLI::NonNegativeNumber);
+            app.add_option("--channel", channel, "Channel name or index for --node (default: the first)");
+        },
+        [&](const spt::CommonOptions&) {
+            const std::vector<std::uint8_t> bytes = spt::read_file_bytes(file);
+            const std::string name = file == "-" ? "<stdin>" : file;
+            const spt::ContainerInfo info = spt::list_chunks(bytes, name);
+            const spt::Document doc = spt::deserialize(bytes, name);
+            if (node >= 0) {
+                if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
+                const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);
+                if (json) std::cout << spt::inspect_node(doc, c, static_cast<std::uint64_t>(node)).dump(2) << "\n";
+                else std::cout << spt::inspect_node_text(doc, c, static_cast<std::uint64_t>(node));
+                return;
+            }
+            if (!channel.empty()) spt::resolve_channel(doc, channel);  // validate the name
+            if (json) std::cout << spt::inspect_summary(doc, info).dump(2) << "\n";
+            else std::cout << spt::inspect_summary_text(doc, info);
+        });
+}
