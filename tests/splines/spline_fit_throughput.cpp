@@ -42,7 +42,7 @@ Branch make_branch(std::size_t n, bool pixels) {
 
 struct Result {
     double seconds_per_fit;
-    std::size_t splines, control_points;
+    std::size_t splines, control_points, work;
 };
 
 Result time_fit(const Branch& b, double min_seconds) {
@@ -52,13 +52,16 @@ Result time_fit(const Branch& b, double min_seconds) {
     std::size_t reps = 0;
     const auto t0 = std::chrono::steady_clock::now();
     double el = 0;
+    std::size_t work = 0;
     do {
         out.clear();
+        scratch.work = 0;
         spt::fit_branch(b.x.data(), b.y.data(), b.r.data(), b.x.size(), prm, scratch, out);
+        work = scratch.work;
         ++reps;
         el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } while (el < min_seconds);
-    return {el / static_cast<double>(reps), out.size(), out.x.size()};
+    return {el / static_cast<double>(reps), out.size(), out.x.size(), work};
 }
 
 }  // namespace
@@ -67,17 +70,19 @@ int main(int argc, char** argv) {
     const double min_seconds = argc > 1 ? std::atof(argv[1]) : 0.3;
     for (bool pixels : {false, true}) {
         std::printf("%s branches\n", pixels ? "pixel-staircase" : "smooth");
-        std::printf("%10s %12s %10s %8s %14s %10s\n", "samples", "us/fit", "splines", "CPs", "samples/s",
-                    "ratio(4x)");
-        double prev = 0;
+        std::printf("%8s %10s %7s %6s %11s %9s %11s %9s\n", "samples", "us/fit", "splines", "CPs",
+                    "samples/s", "t(4N)/t", "visits/smp", "w(4N)/w");
+        double prev_t = 0, prev_w = 0;
         for (std::size_t n : {250u, 1000u, 4000u, 16000u, 64000u}) {
             const Branch b = make_branch(n, pixels);
             const Result r = time_fit(b, min_seconds);
-            std::printf("%10zu %12.1f %10zu %8zu %14.3g %10s", n, r.seconds_per_fit * 1e6, r.splines,
-                        r.control_points, static_cast<double>(n) / r.seconds_per_fit, "");
-            if (prev > 0) std::printf("\b\b\b\b\b\b\b\b\b\b%10.2f", r.seconds_per_fit / prev);
-            std::printf("\n");
-            prev = r.seconds_per_fit;
+            const double w = static_cast<double>(r.work);
+            std::printf("%8zu %10.1f %7zu %6zu %11.3g %9.2f %11.1f %9.2f\n", n, r.seconds_per_fit * 1e6,
+                        r.splines, r.control_points, static_cast<double>(n) / r.seconds_per_fit,
+                        prev_t > 0 ? r.seconds_per_fit / prev_t : 0.0, w / static_cast<double>(n),
+                        prev_w > 0 ? w / prev_w : 0.0);
+            prev_t = r.seconds_per_fit;
+            prev_w = w;
         }
     }
     return 0;

@@ -99,7 +99,19 @@ std::pair<double, double> project(const CurveView& c, double sx, double sy, doub
         if (!(h > 0.25 * speed2)) h = speed2;  // keep the step a descent step (Gauss-Newton)
         if (!(h > 1e-300)) break;
         const double tn = std::clamp(t - g / h, 0.0, 1.0);
-        if (!std::isfinite(tn) || std::abs(tn - t) < 1e-13) break;
+        if (!std::isfinite(tn)) break;
+        // Converged once the step moves the point by less than 1e-6 px.
+        if (std::abs(tn - t) * std::sqrt(speed2) < 1e-6) {
+            if (tn != t) {
+                const CurvePoint z = eval_xy(c, tn);
+                const double dz = (z.x - sx) * (z.x - sx) + (z.y - sy) * (z.y - sy);
+                if (dz < best_d2) {
+                    best_d2 = dz;
+                    best_t = tn;
+                }
+            }
+            break;
+        }
         t = tn;
     }
     return {best_t, best_d2};
@@ -110,6 +122,7 @@ struct Fitter {
     FitScratch& s;
     SplineList& out;
     int max_degree;
+    std::size_t accepted_samples = 0, accepted_pieces = 0;  // pieces emitted so far in this branch
 
     // Chord-length parameters of samples [a, b] into s.t (uniform when the piece has no length).
     void parametrize(std::size_t a, std::size_t b) {
@@ -150,6 +163,7 @@ struct Fitter {
         s.br.assign(u, 0.0);
         const double fx[2] = {s.px[a], s.px[b]}, fy[2] = {s.py[a], s.py[b]}, fr[2] = {s.pr[a], s.pr[b]};
         const std::size_t m = b - a + 1;
+        s.work += m;
         std::array<double, kBand> bs{};
         for (std::size_t i = 0; i < m; ++i) {
             const int f = basis_at(s.t[i], ncp, p, bs.data());
@@ -254,6 +268,7 @@ struct Fitter {
         double worst2 = 0.0;
         const std::size_t m = b - a + 1;
         for (std::size_t i = 0; i < m; ++i) {
+            ++s.work;
             const auto [tp, d2] = project(c, s.px[a + i], s.py[a + i], s.t[i], 4);
             const double er = std::abs(eval_r(c, tp) - s.pr[a + i]);
             if (d2 > worst2) {
@@ -275,7 +290,9 @@ struct Fitter {
     }
 
     void emit(int p, const std::vector<float>& x, const std::vector<float>& y, const std::vector<float>& r,
-              int ncp) {
+              int ncp, std::size_t m) {
+        accepted_samples += m;
+        ++accepted_pieces;
         out.degree.push_back(static_cast<std::uint8_t>(p));
         out.x.insert(out.x.end(), x.begin(), x.begin() + ncp);
         out.y.insert(out.y.end(), y.begin(), y.begin() + ncp);
@@ -284,12 +301,13 @@ struct Fitter {
     }
 
     // Fits samples [a, b] (b > a), splitting when the control-point cap is not enough.
-    void piece(std::size_t a, std::size_t b) {
+    // `parent_excess` is how many times over the tolerance the enclosing piece was at the cap.
+    void piece(std::size_t a, std::size_t b, double parent_excess) {
         const std::size_t m = b - a + 1;
         parametrize(a, b);
         line(a, b);
         if (m == 2 || ok(measure(a, b, 1, 2, true))) {
-            emit(1, s.cx, s.cy, s.cr, 2);
+            emit(1, s.cx, s.cy, s.cr, 2, m);
             return;
         }
         const int p = static_cast<int>(std::min<std::size_t>(max_degree, m - 1));
@@ -297,9 +315,12 @@ struct Fitter {
             static_cast<std::size_t>(std::max(prm.max_control_points, p + 1)), m));
         int fail = 2;  // largest count known to fail (the line)
         int good = 0;  // smallest count known to pass, its points in s.k*
+        FitStats at_cap;
         const auto attempt = [&](int ncp) {
             solve(a, b, p, ncp);
-            if (ok(measure(a, b, p, ncp, true))) {
+            const FitStats st = measure(a, b, p, ncp, ncp != cap);
+            if (ncp == cap) at_cap = st;
+            if (ok(st)) {
                 good = ncp;
                 s.kx = s.cx;
                 s.ky = s.cy;
@@ -309,28 +330,45 @@ struct Fitter {
             fail = ncp;
             return false;
         };
-        for (int ncp = std::max(p + 1, 3);;) {
-            if (ncp > cap) break;
-            if (attempt(ncp)) break;
-            if (ncp == cap) break;
-            ncp = std::min(cap, 2 * ncp);
+        // Halving a piece shrinks a smooth curve's cubic error about 16x; when the enclosing piece
+        // was far beyond that, small counts are hopeless here and the cap is tried first.
+        int ncp = parent_excess > 32.0 ? cap : std::max(p + 1, 3);
+        for (; ncp <= cap; ncp = std::min(cap, 2 * ncp)) {
+            if (attempt(ncp) || ncp == cap) break;
         }
         if (good) {
             while (good - fail > 1) attempt(fail + (good - fail) / 2);
-            emit(p, s.kx, s.ky, s.kr, good);
+            emit(p, s.kx, s.ky, s.kr, good, m);
             return;
+        }
+        // Much longer than the pieces accepted so far in this branch: cut into chunks of about twice
+        // their mean length at once (halving all the way down would cost O(m log m)).
+        if (accepted_pieces > 0) {
+            const std::size_t mean = std::max<std::size_t>(2, accepted_samples / accepted_pieces);
+            if (m > 4 * mean) {
+                const std::size_t k = (m + mean) / (2 * mean), segs = m - 1;
+                std::size_t from = a;
+                for (std::size_t c = 1; c <= k; ++c) {
+                    const std::size_t to = a + (segs * c) / k;
+                    piece(from, to, 0.0);
+                    from = to;
+                }
+                return;
+            }
         }
         // Not even the cap suffices (or m is tiny): split at the worst sample of the cap fit, kept
         // within the middle half so the recursion depth stays logarithmic.
         std::size_t split = m / 2;
-        if (cap >= 3) {
-            solve(a, b, p, cap);
-            split = measure(a, b, p, cap, false).worst_sample;
+        double excess = 0.0;
+        if (ncp == cap) {
+            split = at_cap.worst_sample;
+            excess = std::max(at_cap.max_position_error / std::max(prm.tolerance_px, 1e-12),
+                              at_cap.max_radius_error / std::max(prm.radius_tolerance_px, 1e-12));
         }
         const std::size_t lo = std::max<std::size_t>(1, m / 4), hi = std::min(m - 2, (3 * m) / 4);
         split = std::clamp(split, lo, std::max(lo, hi));
-        piece(a, a + split);
-        piece(a + split, b);
+        piece(a, a + split, excess);
+        piece(a + split, b, excess);
     }
 };
 
@@ -362,7 +400,7 @@ void fit_branch(const float* x, const float* y, const float* r, std::size_t n, c
         return;
     }
     Fitter f{params, s, out, std::clamp(params.max_degree, 1, kMaxSplineDegree)};
-    f.piece(0, m - 1);
+    f.piece(0, m - 1, 0.0);
 }
 
 FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t count, const float* x,

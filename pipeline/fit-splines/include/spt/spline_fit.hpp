@@ -53,6 +53,7 @@ struct FitScratch {
     std::vector<float> cx, cy, cr;      // control points of the current trial
     std::vector<float> kx, ky, kr;      // control points of the best accepted trial
     std::vector<double> d1, d2;         // derivative control points (x, y interleaved)
+    std::size_t work = 0;               // samples visited by solves and error scans (accumulates)
 };
 
 struct FitStats {
