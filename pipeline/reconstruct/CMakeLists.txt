@@ -1,0 +1,10 @@
+# Rendering library (DESIGN.md §4.4): spline-tree channel -> image, region re-render, overlays.
+add_library(spt_render STATIC
+  src/sample.cpp
+  src/render.cpp
+  src/interpolate.cpp
+  src/overlay.cpp)
+target_include_directories(spt_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(spt_render PUBLIC spt_document spt_common_headers)
+# The disc predicate must round identically everywhere (naive and span renderers).
+target_compile_options(spt_render PRIVATE -ffp-contract=off)

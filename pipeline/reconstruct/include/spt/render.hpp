@@ -1,0 +1,145 @@
+// Reconstruction: spline-tree channel -> image (DESIGN.md §4.4).
+//
+// A node's shape is the union of discs (px - x)^2 + (py - y)^2 <= (r + 0.5)^2 over dense
+// samples of its splines (pixel centres at integers; a sample with r + 0.5 < 0 is skipped,
+// non-finite samples are skipped). The union is built with per-row spans accumulated in a
+// difference array over the node's bbox, so the cost is linear in bbox area + spans.
+// Every function is deterministic and independent of the thread count.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "spt/bspline.hpp"
+#include "spt/document.hpp"
+
+namespace spt {
+
+inline constexpr double kDefaultSampleSpacing = 0.5;
+// Upper bound on samples per spline (guards against absurd coordinates in bad input).
+inline constexpr std::size_t kMaxSamplesPerSpline = std::size_t{1} << 20;
+
+// Half-open pixel rectangle [x0, x1) x [y0, y1).
+struct PixelRect {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+PixelRect intersect(const PixelRect& a, const PixelRect& b);
+PixelRect unite(const PixelRect& a, const PixelRect& b);  // smallest rect holding both (empty ignored)
+
+// Dense samples of one spline, appended to `out` (not cleared). For degree >= 1 consecutive
+// samples are at most max_spacing_px apart in (x, y) and both end points are included
+// (uniform start refined by bisection). Degree 0 is piecewise constant: its image is exactly
+// its control points, which are emitted once each. Samples are capped at kMaxSamplesPerSpline.
+void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
+                   double max_spacing_px, std::vector<SplinePoint>& out);
+
+// All samples of node `node` (its splines in order), appended to `out`.
+void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
+                 std::vector<SplinePoint>& out);
+
+// Node shape: pixels of bbox [x0, x0+width) x [y0, y0+height), row-major, 1 = inside.
+// An empty shape has width == height == 0.
+struct NodeMask {
+    int x0 = 0, y0 = 0, width = 0, height = 0;
+    std::vector<std::uint8_t> inside;
+    bool empty() const { return width == 0 || height == 0; }
+    bool at(int x, int y) const {  // image coordinates; false outside the bbox
+        return x >= x0 && y >= y0 && x < x0 + width && y < y0 + height &&
+               inside[static_cast<std::size_t>(y - y0) * static_cast<std::size_t>(width) +
+                      static_cast<std::size_t>(x - x0)] != 0;
+    }
+};
+
+// Reusable buffers (one per thread).
+struct RasterScratch {
+    std::vector<SplinePoint> samples;
+    std::vector<std::int32_t> diff;
+};
+
+// Shape of `node` clipped to the image. Throws spt::Error(kExitData) on malformed offsets.
+void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
+                    RasterScratch& scratch, NodeMask& out,
+                    double max_spacing_px = kDefaultSampleSpacing);
+
+// Reference: every disc filled pixel by pixel into a full image mask (image_w*image_h, 0/1),
+// with exactly the same samples and disc predicate. Slow; for tests.
+void naive_rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
+                          std::vector<std::uint8_t>& full_mask,
+                          double max_spacing_px = kDefaultSampleSpacing);
+
+// Full-image binary mask (0/1) of one node's shape.
+std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, int image_w,
+                                    int image_h, double max_spacing_px = kDefaultSampleSpacing);
+
+struct RenderOptions {
+    int threads = 0;                       // 0 = all cores
+    double max_spacing_px = kDefaultSampleSpacing;
+    // Optional node filter: if non-empty (size = node count), only nodes with subset[n] != 0
+    // are painted (in addition to the removed[] filter). The root is always the floor.
+    std::span<const std::uint8_t> node_subset{};
+    // SDMD smooth-gradient interpolation between consecutive levels (off by default).
+    bool interpolate = false;
+};
+
+// Conservative per-node bbox of the shape from control points (convex hull property):
+// [min x - R, max x + R] etc. with R = max r + 0.5, clipped to the image; empty for nodes
+// without splines. Cheap (O(control points)); used to pick the nodes a region touches.
+struct NodeBBoxCache {
+    std::vector<PixelRect> box;  // per node
+};
+NodeBBoxCache build_bbox_cache(const Splines& splines, std::size_t node_count, int image_w,
+                               int image_h);
+PixelRect node_bbox(const Splines& splines, std::uint32_t node, int image_w, int image_h);
+// Refresh one node's entry after its control points changed.
+void update_bbox_cache(NodeBBoxCache& cache, const Splines& splines, std::uint32_t node,
+                       int image_w, int image_h);
+
+// Painter's algorithm: every pixel starts at the root level; every kept node except the root
+// is painted with its level in ascending level order (Max) / descending (Min), ties by node
+// index. Computed as "extreme level over covering nodes" (identical result), parallel over
+// nodes with per-thread buffers. Result is w*h levels, row-major.
+std::vector<std::uint16_t> render_channel(const Channel& channel, int w, int h,
+                                          const RenderOptions& options = {});
+
+// Reference painter: sorts the kept nodes and paints each node's naive mask in order.
+std::vector<std::uint16_t> naive_render_channel(const Channel& channel, int w, int h,
+                                                const RenderOptions& options = {});
+
+// Re-renders only the pixels of `region` (clipped to the image) of `image` (w*h) from the
+// current channel, considering only nodes whose cached bbox intersects it. `cache` may be
+// null (then bboxes are computed on the fly). With options.interpolate the whole image is
+// rendered and the region copied (interpolation is not local).
+void render_region(const Channel& channel, int w, int h, PixelRect region,
+                   const RenderOptions& options, std::uint16_t* image,
+                   const NodeBBoxCache* cache = nullptr);
+
+// ---- Overlays for the linked view (all on a caller-provided RGB8 buffer, w*h*3) ----
+
+struct Rgb8 {
+    std::uint8_t r = 0, g = 0, b = 0;
+};
+
+// Gray levels (bit_depth 8 or 16) -> RGB8 gray.
+void gray_to_rgb8(const std::uint16_t* levels, int w, int h, int bit_depth, std::uint8_t* rgb);
+
+// Paints the selected nodes' shapes with `color` blended at `opacity` (1 = replace).
+void highlight_nodes(const Splines& splines, std::span<const std::uint32_t> nodes, int w, int h,
+                     std::uint8_t* rgb, Rgb8 color = {255, 0, 0}, double opacity = 1.0,
+                     double max_spacing_px = kDefaultSampleSpacing);
+
+// Colour used for a spline of a degree: 0 gray, 1 blue, 2 green, 3 orange.
+Rgb8 degree_color(int degree);
+
+// Dense polyline of each spline of the nodes (the pixel nearest each sample), coloured by
+// degree unless `color` is given.
+void overlay_splines(const Splines& splines, std::span<const std::uint32_t> nodes, int w, int h,
+                     std::uint8_t* rgb, const Rgb8* color = nullptr);
+
+// Control points as filled squares of side 2*half_size+1, coloured by the spline's degree.
+void overlay_control_points(const Splines& splines, std::span<const std::uint32_t> nodes, int w,
+                            int h, std::uint8_t* rgb, int half_size = 1);
+
+}  // namespace spt

@@ -1,0 +1,229 @@
+// Node rasterization and channel compositing.
+#include "spt/render.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <string>
+
+#include "raster_core.hpp"
+#include "spt/errors.hpp"
+#include "spt/parallel.hpp"
+
+namespace spt {
+
+namespace detail {
+std::vector<std::uint16_t> render_interpolated(const Channel& channel, int w, int h,
+                                               const std::vector<std::uint16_t>& flat,
+                                               const RenderOptions& options);
+}
+
+namespace {
+
+void check_image(int w, int h) {
+    if (w < 0 || h < 0) fail(kExitData, "negative image size");
+}
+
+}  // namespace
+
+void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
+                    RasterScratch& scratch, NodeMask& out, double max_spacing_px) {
+    check_image(image_w, image_h);
+    scratch.samples.clear();
+    sample_node(splines, node, max_spacing_px, scratch.samples);
+    out.x0 = out.y0 = out.width = out.height = 0;
+    out.inside.clear();
+    // Runs arrive row by row; record them, then crop the mask to their extent.
+    int minx = image_w, maxx = -1, miny = image_h, maxy = -1;
+    std::vector<int> run_list;
+    const bool any = detail::raster_runs(
+        scratch.samples, PixelRect{0, 0, image_w, image_h}, scratch.diff, [&](int y, int xb, int xe) {
+            run_list.push_back(y);
+            run_list.push_back(xb);
+            run_list.push_back(xe);
+            minx = std::min(minx, xb);
+            maxx = std::max(maxx, xe - 1);
+            miny = std::min(miny, y);
+            maxy = std::max(maxy, y);
+        });
+    if (!any || maxx < minx) return;
+    out.x0 = minx;
+    out.y0 = miny;
+    out.width = maxx - minx + 1;
+    out.height = maxy - miny + 1;
+    out.inside.assign(static_cast<std::size_t>(out.width) * static_cast<std::size_t>(out.height), 0);
+    for (std::size_t i = 0; i < run_list.size(); i += 3) {
+        std::uint8_t* row = out.inside.data() + static_cast<std::size_t>(run_list[i] - miny) * out.width;
+        std::memset(row + (run_list[i + 1] - minx), 1, static_cast<std::size_t>(run_list[i + 2] - run_list[i + 1]));
+    }
+}
+
+void naive_rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
+                          std::vector<std::uint8_t>& full_mask, double max_spacing_px) {
+    check_image(image_w, image_h);
+    full_mask.assign(static_cast<std::size_t>(image_w) * static_cast<std::size_t>(image_h), 0);
+    std::vector<SplinePoint> samples;
+    sample_node(splines, node, max_spacing_px, samples);
+    for (const SplinePoint& s : samples) {
+        double R, R2;
+        if (!detail::disc_valid(s, R, R2)) continue;
+        int xl, xh, yl, yh;
+        if (!detail::disc_range(s.x, R, 0, image_w - 1, xl, xh)) continue;
+        if (!detail::disc_range(s.y, R, 0, image_h - 1, yl, yh)) continue;
+        for (int py = yl; py <= yh; ++py) {
+            const double dy = static_cast<double>(py) - s.y;
+            const double dy2 = dy * dy;
+            for (int px = xl; px <= xh; ++px)
+                if (detail::covers(px, s.x, dy2, R2))
+                    full_mask[static_cast<std::size_t>(py) * static_cast<std::size_t>(image_w) +
+                              static_cast<std::size_t>(px)] = 1;
+        }
+    }
+}
+
+std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, int image_w,
+                                    int image_h, double max_spacing_px) {
+    check_image(image_w, image_h);
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(image_w) * static_cast<std::size_t>(image_h), 0);
+    std::vector<SplinePoint> samples;
+    std::vector<std::int32_t> diff;
+    sample_node(splines, node, max_spacing_px, samples);
+    detail::raster_runs(samples, PixelRect{0, 0, image_w, image_h}, diff, [&](int y, int xb, int xe) {
+        std::memset(mask.data() + static_cast<std::size_t>(y) * image_w + xb, 1, static_cast<std::size_t>(xe - xb));
+    });
+    return mask;
+}
+
+namespace {
+
+void check_channel(const Channel& ch, int w, int h) {
+    check_image(w, h);
+    const std::size_t n = ch.tree.size();
+    if (n == 0) fail(kExitData, "channel " + ch.name + " has no nodes");
+    if (ch.tree.level.size() != n) fail(kExitData, "channel " + ch.name + ": level array size mismatch");
+    if (!ch.removed.empty() && ch.removed.size() != n)
+        fail(kExitData, "channel " + ch.name + ": removed array size mismatch");
+    if (ch.has_splines && ch.splines.node_spline_offset.size() != n + 1)
+        fail(kExitData, "channel " + ch.name + ": spline offsets do not match the node count");
+}
+
+bool has_shape(const Channel& ch, std::size_t n) {
+    return ch.has_splines && ch.splines.node_spline_offset[n] != ch.splines.node_spline_offset[n + 1];
+}
+
+// Nodes that get painted (kept, in the subset, not the root, with at least one spline).
+bool painted(const Channel& ch, const RenderOptions& opt, std::size_t n) {
+    if (n == 0) return false;
+    if (!ch.removed.empty() && ch.removed[n] != 0) return false;
+    if (!opt.node_subset.empty() && (n >= opt.node_subset.size() || opt.node_subset[n] == 0)) return false;
+    return has_shape(ch, n);
+}
+
+// Order-free form of the painter's algorithm: the last painted node over a pixel is the one
+// with the highest (Max) / lowest (Min) level among those covering it; equal levels paint the
+// same value. key = 0 means "not covered", larger key = painted later.
+inline std::uint32_t level_key(TreeKind kind, std::uint16_t level) {
+    return kind == TreeKind::Max ? std::uint32_t{level} + 1u : 65536u - std::uint32_t{level};
+}
+inline std::uint16_t key_level(TreeKind kind, std::uint32_t key) {
+    return static_cast<std::uint16_t>(kind == TreeKind::Max ? key - 1u : 65536u - key);
+}
+
+// Renders `nodes` into the clip rect of `out` (row stride w).
+void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
+                  const RenderOptions& opt, std::uint16_t* out) {
+    const std::size_t cw = static_cast<std::size_t>(clip.x1 - clip.x0);
+    const std::size_t chh = static_cast<std::size_t>(clip.y1 - clip.y0);
+    const std::size_t npix = cw * chh;
+    int threads = std::min(resolve_threads(opt.threads), 16);
+    threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), nodes.size() / 4 + 1));
+    std::vector<std::vector<std::uint32_t>> keys(static_cast<std::size_t>(threads));
+    std::vector<RasterScratch> scratch(static_cast<std::size_t>(threads));
+    parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { keys[t].assign(npix, 0); });
+    const TreeKind kind = ch.kind;
+    parallel_for(
+        nodes.size(), threads,
+        [&](int worker, std::size_t i) {
+            const std::uint32_t n = nodes[i];
+            RasterScratch& sc = scratch[static_cast<std::size_t>(worker)];
+            std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
+            const std::uint32_t key = level_key(kind, ch.tree.level[n]);
+            sc.samples.clear();
+            sample_node(ch.splines, n, opt.max_spacing_px, sc.samples);
+            detail::raster_runs(sc.samples, clip, sc.diff, [&](int y, int xb, int xe) {
+                std::uint32_t* row = buf + static_cast<std::size_t>(y - clip.y0) * cw - clip.x0;
+                for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);
+            });
+        },
+        8);
+    const std::uint16_t root = ch.tree.level[0];
+    parallel_for(
+        chh, threads,
+        [&](int, std::size_t j) {
+            std::uint16_t* dst = out + (static_cast<std::size_t>(clip.y0) + j) * static_cast<std::size_t>(w) + clip.x0;
+            for (std::size_t i = 0; i < cw; ++i) {
+                std::uint32_t k = 0;
+                for (const auto& kb : keys) k = std::max(k, kb[j * cw + i]);
+                dst[i] = k == 0 ? root : key_level(kind, k);
+            }
+        },
+        16);
+}
+
+}  // namespace
+
+std::vector<std::uint16_t> render_channel(const Channel& ch, int w, int h, const RenderOptions& opt) {
+    check_channel(ch, w, h);
+    std::vector<std::uint16_t> image(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), ch.tree.level[0]);
+    if (w == 0 || h == 0) return image;
+    std::vector<std::uint32_t> nodes;
+    for (std::size_t n = 1; n < ch.tree.size(); ++n)
+        if (painted(ch, opt, n)) nodes.push_back(static_cast<std::uint32_t>(n));
+    render_nodes(ch, w, PixelRect{0, 0, w, h}, nodes, opt, image.data());
+    if (opt.interpolate) return detail::render_interpolated(ch, w, h, image, opt);
+    return image;
+}
+
+std::vector<std::uint16_t> naive_render_channel(const Channel& ch, int w, int h, const RenderOptions& opt) {
+    check_channel(ch, w, h);
+    std::vector<std::uint16_t> image(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), ch.tree.level[0]);
+    std::vector<std::uint32_t> order;
+    for (std::size_t n = 1; n < ch.tree.size(); ++n)
+        if (painted(ch, opt, n)) order.push_back(static_cast<std::uint32_t>(n));
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return ch.kind == TreeKind::Max ? ch.tree.level[a] < ch.tree.level[b] : ch.tree.level[a] > ch.tree.level[b];
+    });
+    std::vector<std::uint8_t> mask;
+    for (std::uint32_t n : order) {
+        naive_rasterize_node(ch.splines, n, w, h, mask, opt.max_spacing_px);
+        const std::uint16_t level = ch.tree.level[n];
+        for (std::size_t p = 0; p < image.size(); ++p)
+            if (mask[p] != 0) image[p] = level;
+    }
+    return image;
+}
+
+void render_region(const Channel& ch, int w, int h, PixelRect region, const RenderOptions& opt,
+                   std::uint16_t* image, const NodeBBoxCache* cache) {
+    check_channel(ch, w, h);
+    const PixelRect clip = intersect(region, PixelRect{0, 0, w, h});
+    if (clip.empty()) return;
+    if (opt.interpolate) {
+        const std::vector<std::uint16_t> full = render_channel(ch, w, h, opt);
+        for (int y = clip.y0; y < clip.y1; ++y)
+            std::copy_n(full.data() + static_cast<std::size_t>(y) * w + clip.x0, clip.x1 - clip.x0,
+                        image + static_cast<std::size_t>(y) * w + clip.x0);
+        return;
+    }
+    if (cache != nullptr && cache->box.size() != ch.tree.size())
+        fail(kExitData, "bbox cache does not match the node count");
+    std::vector<std::uint32_t> nodes;
+    for (std::size_t n = 1; n < ch.tree.size(); ++n) {
+        if (!painted(ch, opt, n)) continue;
+        const PixelRect b = cache != nullptr ? cache->box[n] : node_bbox(ch.splines, static_cast<std::uint32_t>(n), w, h);
+        if (!intersect(b, clip).empty()) nodes.push_back(static_cast<std::uint32_t>(n));
+    }
+    render_nodes(ch, w, clip, nodes, opt, image);
+}
+
+}  // namespace spt

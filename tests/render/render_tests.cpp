@@ -1,0 +1,370 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "spt/errors.hpp"
+#include "spt/render.hpp"
+#include "synthetic.hpp"
+
+using namespace spt;
+using spt::test::add_spline;
+using spt::test::begin_node;
+using spt::test::Cp;
+
+namespace {
+
+// Compares the span rasterizer with the naive disc-by-disc reference, pixel by pixel, and
+// checks that the mask bbox is tight. Returns the covered pixel count.
+std::size_t expect_matches_naive(const Splines& sp, std::uint32_t node, int w, int h) {
+    RasterScratch scratch;
+    NodeMask mask;
+    rasterize_node(sp, node, w, h, scratch, mask);
+    std::vector<std::uint8_t> naive;
+    naive_rasterize_node(sp, node, w, h, naive);
+    std::size_t covered = 0, mismatches = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool a = mask.at(x, y), b = naive[static_cast<std::size_t>(y) * w + x] != 0;
+            covered += b;
+            mismatches += a != b;
+        }
+    EXPECT_EQ(mismatches, 0u) << "node " << node;
+    if (!mask.empty()) {
+        EXPECT_GE(mask.x0, 0);
+        EXPECT_GE(mask.y0, 0);
+        EXPECT_LE(mask.x0 + mask.width, w);
+        EXPECT_LE(mask.y0 + mask.height, h);
+        bool top = false, bottom = false, left = false, right = false;
+        for (int x = 0; x < mask.width; ++x) {
+            top |= mask.inside[x] != 0;
+            bottom |= mask.inside[static_cast<std::size_t>(mask.height - 1) * mask.width + x] != 0;
+        }
+        for (int y = 0; y < mask.height; ++y) {
+            left |= mask.inside[static_cast<std::size_t>(y) * mask.width] != 0;
+            right |= mask.inside[static_cast<std::size_t>(y) * mask.width + mask.width - 1] != 0;
+        }
+        EXPECT_TRUE(top && bottom && left && right) << "bbox not tight, node " << node;
+    } else {
+        EXPECT_EQ(covered, 0u);
+    }
+    return covered;
+}
+
+Splines one_node(int degree, const std::vector<Cp>& cps) {
+    Splines sp;
+    begin_node(sp);
+    add_spline(sp, degree, cps);
+    return sp;
+}
+
+}  // namespace
+
+TEST(SampleSpline, SpacingAndEndpoints) {
+    std::mt19937 rng(7);
+    for (int trial = 0; trial < 200; ++trial) {
+        const int d = 1 + trial % 3;
+        const auto cps = test::random_cps(rng, d, 50.f, 50.f, 30.f, 0.f, 5.f);
+        std::vector<float> x, y, r;
+        for (const auto& c : cps) {
+            x.push_back(c.x);
+            y.push_back(c.y);
+            r.push_back(c.r);
+        }
+        const int n = static_cast<int>(cps.size());
+        std::vector<SplinePoint> s;
+        sample_spline(d, x.data(), y.data(), r.data(), n, 0.5, s);
+        ASSERT_GE(s.size(), 2u);
+        const SplinePoint a = evaluate_spline(d, x.data(), y.data(), r.data(), n, 0.0);
+        const SplinePoint b = evaluate_spline(d, x.data(), y.data(), r.data(), n, 1.0);
+        EXPECT_DOUBLE_EQ(s.front().x, a.x);
+        EXPECT_DOUBLE_EQ(s.front().y, a.y);
+        EXPECT_DOUBLE_EQ(s.back().x, b.x);
+        EXPECT_DOUBLE_EQ(s.back().r, b.r);
+        // Clamped: end points are the end control points.
+        EXPECT_NEAR(s.front().x, x.front(), 1e-5);
+        EXPECT_NEAR(s.back().y, y.back(), 1e-5);
+        for (std::size_t i = 1; i < s.size(); ++i)
+            ASSERT_LE(std::hypot(s[i].x - s[i - 1].x, s[i].y - s[i - 1].y), 0.5 + 1e-12);
+    }
+}
+
+TEST(SampleSpline, DegreeZeroIsItsControlPoints) {
+    const float x[] = {1, 5, 9}, y[] = {2, 2, 3}, r[] = {1, 2, 3};
+    std::vector<SplinePoint> s;
+    sample_spline(0, x, y, r, 3, 0.5, s);
+    ASSERT_EQ(s.size(), 3u);
+    EXPECT_EQ(s[1].x, 5.0);
+    EXPECT_EQ(s[2].r, 3.0);
+}
+
+TEST(SampleSpline, RejectsBadDegree) {
+    const float x[] = {1, 5}, y[] = {2, 2}, r[] = {1, 2};
+    std::vector<SplinePoint> s;
+    EXPECT_THROW(sample_spline(2, x, y, r, 2, 0.5, s), spt::Error);
+    EXPECT_THROW(sample_spline(4, x, y, r, 2, 0.5, s), spt::Error);
+}
+
+TEST(Rasterize, SingleDisc) {
+    // r = 2 at an integer centre: radius 2.5 disc = 21 pixels.
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{10, 10, 2}}), 0, 32, 32), 21u);
+    // r = 0: radius 0.5, only the centre pixel (and the 4 neighbours at distance exactly... no, 1 > 0.5).
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{10, 10, 0}}), 0, 32, 32), 1u);
+    // r = -0.5: radius 0 covers the centre pixel only if it is exactly on it.
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{10, 10, -0.5f}}), 0, 32, 32), 1u);
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{10.2f, 10, -0.5f}}), 0, 32, 32), 0u);
+    // r < -0.5: no disc.
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{10, 10, -2}}), 0, 32, 32), 0u);
+    // Fractional centres and radii, boundary cases at exactly r + 0.5.
+    for (float cx : {10.f, 10.25f, 10.5f, 10.75f})
+        for (float rr : {0.f, 0.5f, 1.f, 1.5f, 2.2f, 3.f, 7.5f}) expect_matches_naive(one_node(0, {{cx, 9.5f, rr}}), 0, 32, 32);
+    // Disc larger than the image, and one entirely outside.
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{16, 16, 100}}), 0, 32, 32), 32u * 32u);
+    EXPECT_EQ(expect_matches_naive(one_node(0, {{-50, 16, 10}}), 0, 32, 32), 0u);
+}
+
+TEST(Rasterize, LineOfVaryingRadius) {
+    const Splines sp = one_node(1, {{5, 5, 0.5f}, {50, 30, 6}});
+    const std::size_t covered = expect_matches_naive(sp, 0, 64, 48);
+    EXPECT_GT(covered, 300u);
+}
+
+TEST(Rasterize, RandomSplinesAllDegrees) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> u(-20.f, 100.f);
+    Splines sp;
+    const int nodes = 300;
+    for (int n = 0; n < nodes; ++n) {
+        begin_node(sp);
+        const int ns = 1 + n % 3;
+        for (int s = 0; s < ns; ++s) {
+            const int d = (n + s) % 4;
+            add_spline(sp, d, test::random_cps(rng, d, u(rng), u(rng), 25.f, -1.f, 12.f));
+        }
+    }
+    std::size_t total = 0;
+    for (int n = 0; n < nodes; ++n) total += expect_matches_naive(sp, static_cast<std::uint32_t>(n), 80, 70);
+    EXPECT_GT(total, 1000u);
+}
+
+TEST(Rasterize, NodeWithoutSplinesIsEmpty) {
+    Splines sp;
+    begin_node(sp);
+    RasterScratch scratch;
+    NodeMask mask;
+    rasterize_node(sp, 0, 16, 16, scratch, mask);
+    EXPECT_TRUE(mask.empty());
+    EXPECT_EQ(node_bbox(sp, 0, 16, 16).empty(), true);
+}
+
+TEST(Rasterize, MalformedOffsetsThrow) {
+    Splines sp = one_node(1, {{1, 1, 1}, {5, 5, 1}});
+    RasterScratch scratch;
+    NodeMask mask;
+    EXPECT_THROW(rasterize_node(sp, 3, 16, 16, scratch, mask), spt::Error);
+    sp.spline_cp_offset.back() = 99;
+    EXPECT_THROW(rasterize_node(sp, 0, 16, 16, scratch, mask), spt::Error);
+}
+
+TEST(Rasterize, NodeMaskMatchesNaive) {
+    std::mt19937 rng(3);
+    Splines sp = one_node(3, test::random_cps(rng, 3, 30.f, 30.f, 20.f, 1.f, 6.f, 3));
+    std::vector<std::uint8_t> naive;
+    naive_rasterize_node(sp, 0, 64, 64, naive);
+    EXPECT_EQ(node_mask(sp, 0, 64, 64), naive);
+}
+
+TEST(RenderChannel, EqualsNaivePainter) {
+    for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        Channel ch = test::random_channel(11, 400, 96, 80, kind, 0.02);
+        const auto fast = render_channel(ch, 96, 80);
+        const auto naive = naive_render_channel(ch, 96, 80);
+        EXPECT_EQ(fast, naive);
+        // With removed nodes and a node subset.
+        ch.removed.assign(ch.tree.size(), 0);
+        for (std::size_t n = 0; n < ch.tree.size(); n += 3) ch.removed[n] = 1;
+        std::vector<std::uint8_t> subset(ch.tree.size(), 1);
+        for (std::size_t n = 0; n < ch.tree.size(); n += 5) subset[n] = 0;
+        RenderOptions opt;
+        opt.node_subset = subset;
+        const auto fast2 = render_channel(ch, 96, 80, opt);
+        EXPECT_EQ(fast2, naive_render_channel(ch, 96, 80, opt));
+        EXPECT_NE(fast2, fast);
+    }
+}
+
+TEST(RenderChannel, NonMonotoneLevelsStillPainterExact) {
+    // Levels not consistent with the tree (e.g. after set-level edits): painter order decides,
+    // a covered pixel may go below the root level.
+    Channel ch = test::random_channel(5, 300, 64, 64, TreeKind::Max, 0.02);
+    std::mt19937 rng(1);
+    for (auto& l : ch.tree.level) l = static_cast<std::uint16_t>(rng() % 256);
+    EXPECT_EQ(render_channel(ch, 64, 64), naive_render_channel(ch, 64, 64));
+    ch.kind = TreeKind::Min;
+    EXPECT_EQ(render_channel(ch, 64, 64), naive_render_channel(ch, 64, 64));
+}
+
+TEST(RenderChannel, MaxVersusMinOrder) {
+    Channel ch;
+    ch.has_splines = true;
+    ch.tree.parent = {0, 0, 0};
+    ch.tree.level = {10, 100, 50};
+    begin_node(ch.splines);  // root: no splines
+    begin_node(ch.splines);
+    add_spline(ch.splines, 0, {{10, 10, 4}});
+    begin_node(ch.splines);
+    add_spline(ch.splines, 0, {{14, 10, 4}});
+    ch.kind = TreeKind::Max;
+    auto img = render_channel(ch, 32, 32);
+    EXPECT_EQ(img[10 * 32 + 12], 100);  // overlap: ascending order, 100 painted last
+    EXPECT_EQ(img[10 * 32 + 7], 100);
+    EXPECT_EQ(img[10 * 32 + 17], 50);
+    EXPECT_EQ(img[0], 10);
+    ch.kind = TreeKind::Min;
+    img = render_channel(ch, 32, 32);
+    EXPECT_EQ(img[10 * 32 + 12], 50);  // descending order, 50 painted last
+    EXPECT_EQ(img[10 * 32 + 7], 100);
+    EXPECT_EQ(img[0], 10);
+    // Removing node 2 uncovers node 1.
+    ch.removed = {0, 0, 1};
+    img = render_channel(ch, 32, 32);
+    EXPECT_EQ(img[10 * 32 + 12], 100);
+    EXPECT_EQ(img[10 * 32 + 17], 10);
+}
+
+TEST(RenderChannel, NoSplinesGivesRootLevel) {
+    Channel ch;
+    ch.tree.parent = {0, 0};
+    ch.tree.level = {7, 9};
+    const auto img = render_channel(ch, 5, 4);
+    EXPECT_EQ(img, std::vector<std::uint16_t>(20, 7));
+    ch.has_splines = true;
+    ch.splines.node_spline_offset = {0, 0};  // wrong size
+    EXPECT_THROW(render_channel(ch, 5, 4), spt::Error);
+}
+
+TEST(RenderChannel, ThreadCountIndependent) {
+    const Channel ch = test::random_channel(21, 3000, 200, 150, TreeKind::Max, 0.005);
+    RenderOptions o1, o2, o3;
+    o1.threads = 1;
+    o2.threads = 2;
+    o3.threads = 3;
+    const auto a = render_channel(ch, 200, 150, o1);
+    EXPECT_EQ(a, render_channel(ch, 200, 150, o2));
+    EXPECT_EQ(a, render_channel(ch, 200, 150, o3));
+    o1.interpolate = o2.interpolate = true;
+    EXPECT_EQ(render_channel(ch, 200, 150, o1), render_channel(ch, 200, 150, o2));
+}
+
+TEST(RenderRegion, OneNodeChangeEqualsFullRender) {
+    const int w = 160, h = 120;
+    for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        Channel ch = test::random_channel(33, 2000, w, h, kind, 0.01);
+        NodeBBoxCache cache = build_bbox_cache(ch.splines, ch.tree.size(), w, h);
+        std::vector<std::uint16_t> image = render_channel(ch, w, h);
+        std::mt19937 rng(9);
+        for (int trial = 0; trial < 20; ++trial) {
+            const std::uint32_t node = 1 + static_cast<std::uint32_t>(rng() % (ch.tree.size() - 1));
+            RasterScratch scratch;
+            NodeMask before, after;
+            rasterize_node(ch.splines, node, w, h, scratch, before);
+            const std::uint32_t c0 = ch.splines.spline_cp_offset[ch.splines.node_spline_offset[node]];
+            const std::uint32_t c1 = ch.splines.spline_cp_offset[ch.splines.node_spline_offset[node + 1]];
+            const float dx = static_cast<float>(static_cast<int>(rng() % 21) - 10);
+            for (std::uint32_t c = c0; c < c1; ++c) {
+                ch.splines.x[c] += dx;
+                ch.splines.y[c] -= 3.f;
+                ch.splines.r[c] *= 1.3f;
+            }
+            rasterize_node(ch.splines, node, w, h, scratch, after);
+            update_bbox_cache(cache, ch.splines, node, w, h);
+            const PixelRect region = unite(PixelRect{before.x0, before.y0, before.x0 + before.width, before.y0 + before.height},
+                                           PixelRect{after.x0, after.y0, after.x0 + after.width, after.y0 + after.height});
+            render_region(ch, w, h, region, RenderOptions{}, image.data(), &cache);
+            ASSERT_EQ(image, render_channel(ch, w, h)) << "trial " << trial;
+        }
+        // A removal, re-rendered without a cache.
+        ch.removed.assign(ch.tree.size(), 0);
+        ch.removed[5] = 1;
+        render_region(ch, w, h, node_bbox(ch.splines, 5, w, h), RenderOptions{}, image.data());
+        EXPECT_EQ(image, render_channel(ch, w, h));
+    }
+}
+
+TEST(Interpolate, SmoothRampBetweenNestedDiscs) {
+    Channel ch;
+    ch.has_splines = true;
+    ch.kind = TreeKind::Max;
+    ch.tree.parent = {0, 0, 1};
+    ch.tree.level = {0, 100, 200};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    add_spline(ch.splines, 0, {{32, 32, 20}});
+    begin_node(ch.splines);
+    add_spline(ch.splines, 0, {{32, 32, 6}});
+    RenderOptions opt;
+    const auto flat = render_channel(ch, 64, 64, opt);
+    opt.interpolate = true;
+    const auto smooth = render_channel(ch, 64, 64, opt);
+    EXPECT_NE(flat, smooth);
+    // Along a radius from the border to the centre the value never decreases and spans more
+    // distinct values than the flat image's three.
+    int prev = -1, distinct = 0;
+    for (int x = 0; x <= 32; ++x) {
+        const int v = smooth[32 * 64 + x];
+        EXPECT_GE(v, prev) << "x " << x;
+        distinct += v != prev;
+        prev = v;
+        EXPECT_GE(v, 0);
+        EXPECT_LE(v, 200);
+    }
+    EXPECT_GT(distinct, 10);
+    // Band values lie between the neighbouring midpoints.
+    EXPECT_GE(smooth[32 * 64 + 15], 50);
+    EXPECT_LE(smooth[32 * 64 + 15], 150);
+}
+
+TEST(Overlay, HighlightPaintsOnlyTheShape) {
+    const Splines sp = one_node(1, {{10, 10, 2}, {30, 20, 3}});
+    const int w = 40, h = 32;
+    std::vector<std::uint16_t> gray(static_cast<std::size_t>(w) * h, 80);
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+    gray_to_rgb8(gray.data(), w, h, 8, rgb.data());
+    EXPECT_EQ(rgb[0], 80);
+    const std::vector<std::uint32_t> sel{0};
+    highlight_nodes(sp, sel, w, h, rgb.data());
+    const auto mask = node_mask(sp, 0, w, h);
+    for (std::size_t p = 0; p < mask.size(); ++p) {
+        if (mask[p] != 0) {
+            ASSERT_EQ(rgb[3 * p], 255);
+            ASSERT_EQ(rgb[3 * p + 1], 0);
+        } else {
+            ASSERT_EQ(rgb[3 * p], 80);
+        }
+    }
+    std::vector<std::uint8_t> half(static_cast<std::size_t>(w) * h * 3, 0);
+    highlight_nodes(sp, sel, w, h, half.data(), Rgb8{255, 0, 0}, 0.5);
+    EXPECT_EQ(half[(10 * w + 10) * 3], 128);
+}
+
+TEST(Overlay, SplinesAndControlPointsByDegree) {
+    Splines sp;
+    begin_node(sp);
+    add_spline(sp, 2, {{5, 5, 1}, {20, 5, 1}, {20, 20, 1}});
+    add_spline(sp, 0, {{30, 30, 1}});
+    const int w = 40, h = 40;
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3, 0);
+    const std::vector<std::uint32_t> sel{0};
+    overlay_splines(sp, sel, w, h, rgb.data());
+    const Rgb8 green = degree_color(2);
+    EXPECT_EQ(rgb[(5 * w + 5) * 3 + 1], green.g);  // curve starts at the first CP
+    std::size_t drawn = 0;
+    for (std::size_t p = 0; p < rgb.size() / 3; ++p) drawn += rgb[3 * p + 1] == green.g;
+    EXPECT_GT(drawn, 20u);
+    overlay_control_points(sp, sel, w, h, rgb.data(), 1);
+    const Rgb8 gray = degree_color(0);
+    EXPECT_EQ(rgb[(31 * w + 31) * 3], gray.r);  // 3x3 square around (30, 30)
+    EXPECT_EQ(rgb[(29 * w + 29) * 3], gray.r);
+    EXPECT_EQ(rgb[(32 * w + 32) * 3], 0);
+    EXPECT_EQ(rgb[(6 * w + 21) * 3 + 1], green.g);
+}
