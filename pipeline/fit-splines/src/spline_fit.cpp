@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -144,6 +145,7 @@ struct Fitter {
 
     // Least-squares control points for samples [a, b] with parameters s.t, end points fixed.
     void solve(std::size_t a, std::size_t b, int p, int ncp) {
+        assert(ncp > p && p >= 1 && static_cast<std::size_t>(ncp) <= b - a + 1);
         s.cx.resize(ncp);
         s.cy.resize(ncp);
         s.cr.resize(ncp);
@@ -313,7 +315,7 @@ struct Fitter {
         const int p = static_cast<int>(std::min<std::size_t>(max_degree, m - 1));
         const int cap = static_cast<int>(std::min<std::size_t>(
             static_cast<std::size_t>(std::max(prm.max_control_points, p + 1)), m));
-        int fail = 2;  // largest count known to fail (the line)
+        int fail = std::max(2, p);  // largest count known to fail (the line); below p + 1 is invalid
         int good = 0;  // smallest count known to pass, its points in s.k*
         FitStats at_cap;
         const auto attempt = [&](int ncp) {
