@@ -4,53 +4,137 @@
 #include <cmath>
 #include <limits>
 
+#include "spt/errors.hpp"
+
 namespace spt {
 namespace {
 
 constexpr std::uint32_t kUnset = std::numeric_limits<std::uint32_t>::max();
+constexpr unsigned kNeighbourShift = 28;  // heap entries: pixel | next-neighbour index << 28
+constexpr std::uint32_t kPixelMask = (1u << kNeighbourShift) - 1;
 
-// Root of q's set, compressing the path behind it.
-inline std::uint32_t find_root(std::uint32_t* zpar, std::uint32_t q) {
-    std::uint32_t r = q;
-    while (zpar[r] != r) r = zpar[r];
-    while (zpar[q] != r) {
-        const std::uint32_t next = zpar[q];
-        zpar[q] = r;
-        q = next;
+// Buckets of pending boundary pixels per key, with a two-level bitmap to find the lowest
+// non-empty key fast for 8- and 16-bit keys alike.
+class BoundaryQueue {
+public:
+    explicit BoundaryQueue(int max_key)
+        : buckets_(std::size_t(max_key) + 1), words_((std::size_t(max_key) + 64) / 64, 0),
+          summary_((words_.size() + 63) / 64, 0) {}
+
+    void push(std::uint16_t key, std::uint32_t entry) {
+        if (buckets_[key].empty()) {
+            words_[key >> 6] |= 1ull << (key & 63);
+            summary_[key >> 12] |= 1ull << ((key >> 6) & 63);
+        }
+        buckets_[key].push_back(entry);
     }
-    return r;
-}
+    bool empty() const {
+        for (auto w : summary_)
+            if (w) return false;
+        return true;
+    }
+    // Pops an entry of the lowest key (call only when not empty).
+    std::uint32_t pop_lowest() {
+        std::size_t s = 0;
+        while (summary_[s] == 0) ++s;
+        const std::size_t word = s * 64 + std::size_t(__builtin_ctzll(summary_[s]));
+        const std::size_t key = word * 64 + std::size_t(__builtin_ctzll(words_[word]));
+        auto& bucket = buckets_[key];
+        const std::uint32_t entry = bucket.back();
+        bucket.pop_back();
+        if (bucket.empty()) {
+            words_[word] &= ~(1ull << (key & 63));
+            if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
+        }
+        return entry;
+    }
 
+private:
+    std::vector<std::vector<std::uint32_t>> buckets_;
+    std::vector<std::uint64_t> words_, summary_;
+};
+
+struct Flooded {
+    std::vector<std::uint32_t> parent;  // per node, in creation order; root's is itself
+    std::vector<std::uint16_t> key;
+};
+
+// Non-recursive flooding (in the style of Nister and Stewenius' linear-time MSER): descend
+// to a regional minimum of the key, then grow components upwards through a bucket queue. The
+// image is visited in a spatially coherent order, which keeps the working set in cache (a
+// level-sorted union-find touches the image at random). Builds the tree of lower level sets
+// of `key`; pixel_node gets each pixel's node in creation order.
 template <int Connectivity>
-void flood(std::uint32_t width, std::uint32_t height, const std::uint32_t* order,
-           std::uint32_t* parent, std::uint32_t* zpar) {
+Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t height, int max_key,
+              std::vector<std::uint32_t>& pixel_node) {
     const std::size_t n = std::size_t(width) * height;
     const std::int64_t w = width;
-    for (std::size_t i = n; i-- > 0;) {
-        const std::uint32_t p = order[i];
-        parent[p] = p;
-        zpar[p] = p;
+    constexpr int kCount = Connectivity;
+    constexpr int dx[8] = {1, 0, -1, 0, 1, -1, -1, 1};
+    constexpr int dy[8] = {0, 1, 0, -1, 1, 1, -1, -1};
+
+    Flooded out;
+    std::vector<std::uint8_t> reached(n, 0);
+    BoundaryQueue queue(max_key);
+    struct Open {
+        std::uint32_t node;
+        std::uint16_t key;
+    };
+    std::vector<Open> stack;
+    auto new_node = [&](std::uint16_t k) {
+        out.key.push_back(k);
+        out.parent.push_back(kUnset);
+        return std::uint32_t(out.key.size() - 1);
+    };
+
+    std::uint32_t p = 0;
+    int next = 0;
+    reached[0] = 1;
+    stack.push_back({new_node(key[0]), key[0]});
+    for (;;) {
         const std::uint32_t x = p % width, y = p / width;
-        auto visit = [&](std::uint32_t q) {
-            if (zpar[q] == kUnset) return;
-            const std::uint32_t r = find_root(zpar, q);
-            if (r != p) {
-                parent[r] = p;
-                zpar[r] = p;
+        bool descended = false;
+        for (; next < kCount; ++next) {
+            const std::int64_t qx = std::int64_t(x) + dx[next], qy = std::int64_t(y) + dy[next];
+            if (qx < 0 || qy < 0 || qx >= w || qy >= std::int64_t(height)) continue;
+            const std::uint32_t q = std::uint32_t(qy * w + qx);
+            if (reached[q]) continue;
+            reached[q] = 1;
+            if (key[q] < key[p]) {
+                // A lower neighbour: park p (resuming after this neighbour) and go down first.
+                queue.push(key[p], p | std::uint32_t(next + 1) << kNeighbourShift);
+                p = q;
+                next = 0;
+                stack.push_back({new_node(key[q]), key[q]});
+                descended = true;
+                break;
             }
-        };
-        const bool left = x > 0, right = x + 1 < width, up = y > 0, down = y + 1 < height;
-        if (left) visit(p - 1);
-        if (right) visit(p + 1);
-        if (up) visit(std::uint32_t(p - w));
-        if (down) visit(std::uint32_t(p + w));
-        if constexpr (Connectivity == 8) {
-            if (up && left) visit(std::uint32_t(p - w - 1));
-            if (up && right) visit(std::uint32_t(p - w + 1));
-            if (down && left) visit(std::uint32_t(p + w - 1));
-            if (down && right) visit(std::uint32_t(p + w + 1));
+            queue.push(key[q], q);
+        }
+        if (descended) continue;
+        pixel_node[p] = stack.back().node;
+        if (queue.empty()) break;
+        const std::uint32_t entry = queue.pop_lowest();
+        p = entry & kPixelMask;
+        next = int(entry >> kNeighbourShift);
+        const std::uint16_t k = key[p];
+        // Close every open component below k: each either merges into the one beneath it or
+        // gets a new parent node at level k.
+        while (stack.back().key < k) {
+            const Open top = stack.back();
+            stack.pop_back();
+            if (stack.empty() || k < stack.back().key) {
+                const std::uint32_t id = new_node(k);
+                out.parent[top.node] = id;
+                stack.push_back({id, k});
+                break;
+            }
+            out.parent[top.node] = stack.back().node;
         }
     }
+    for (std::size_t i = stack.size(); i-- > 1;) out.parent[stack[i].node] = stack[i - 1].node;
+    out.parent[stack[0].node] = stack[0].node;
+    return out;
 }
 
 }  // namespace
@@ -62,51 +146,40 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     ComponentTree result;
     if (n == 0) return result;
 
-    // Sort key: the level for a max-tree, its complement for a min-tree, so that one
-    // flooding engine serves both.
+    // The flooding builds the tree of lower level sets of its key: the level itself for a
+    // min-tree, its complement for a max-tree, so one engine serves both.
     std::vector<std::uint16_t> key_storage;
     const std::uint16_t* key = levels;
-    if (kind == TreeKind::Min) {
+    if (kind == TreeKind::Max) {
         key_storage.resize(n);
         for (std::size_t p = 0; p < n; ++p) key_storage[p] = std::uint16_t(max_value - levels[p]);
         key = key_storage.data();
     }
 
-    std::vector<std::uint32_t> order(n);
+    if (n > kPixelMask) fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
+    std::vector<std::uint32_t> pixel_node(n);
+    const Flooded flooded = connectivity == 4 ? flood<4>(key, width, height, max_value, pixel_node)
+                                              : flood<8>(key, width, height, max_value, pixel_node);
+
+    // Renumber by descending key (creation order among equals), so that every parent precedes
+    // its children (a parent's key is strictly higher): ascending level for a max-tree.
+    const std::uint32_t count = std::uint32_t(flooded.key.size());
+    std::vector<std::uint32_t> rank(count);
     {
         std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
-        for (std::size_t p = 0; p < n; ++p) ++start[key[p] + 1];
+        for (auto k : flooded.key) ++start[std::size_t(max_value - k) + 1];
         for (int v = 0; v <= max_value; ++v) start[v + 1] += start[v];
-        for (std::size_t p = 0; p < n; ++p) order[start[key[p]]++] = std::uint32_t(p);
+        for (std::uint32_t i = 0; i < count; ++i) rank[i] = start[max_value - flooded.key[i]]++;
     }
-
-    std::vector<std::uint32_t> parent(n);
-    std::vector<std::uint32_t> zpar(n, kUnset);
-    if (connectivity == 4)
-        flood<4>(width, height, order.data(), parent.data(), zpar.data());
-    else
-        flood<8>(width, height, order.data(), parent.data(), zpar.data());
-
-    // Canonicalize (parents before children in `order`), then number nodes in that order;
-    // zpar's storage becomes the pixel-to-node map.
-    std::vector<std::uint32_t>& pixel_node = zpar;
     NodeArrays& t = result.nodes;
-    std::uint32_t count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::uint32_t p = order[i];
-        const std::uint32_t q = parent[p];
-        if (key[parent[q]] == key[q]) parent[p] = parent[q];
-        const std::uint32_t up = parent[p];
-        if (up == p || key[up] != key[p]) {
-            pixel_node[p] = count++;
-            t.parent.push_back(up == p ? 0 : pixel_node[up]);
-            t.level.push_back(levels[p]);
-        } else {
-            pixel_node[p] = pixel_node[up];
-        }
+    t.parent.assign(count, 0);
+    t.level.assign(count, 0);
+    for (std::uint32_t i = 0; i < count; ++i) {
+        const std::uint32_t r = rank[i];
+        t.parent[r] = rank[flooded.parent[i]];
+        t.level[r] = std::uint16_t(kind == TreeKind::Max ? max_value - flooded.key[i] : flooded.key[i]);
     }
-    order = {};
-    parent = {};
+    for (auto& node : pixel_node) node = rank[node];
 
     t.area.assign(count, 0);
     t.x0.assign(count, width);
@@ -124,15 +197,16 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
             t.x1[node] = std::max(t.x1[node], x + 1);
             t.y0[node] = std::min(t.y0[node], y);
             t.y1[node] = std::max(t.y1[node], y + 1);
-            // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p
-            // (lower key or off the image), -1 once the neighbour joins them (higher key);
-            // equal keys share a node and cancel out. Summed over a CC this is its perimeter.
+            // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p (higher
+            // key, or off the image), -1 once it has joined them (lower key); equal keys share a
+            // node and cancel out. Summed over a CC, this is its perimeter.
             const int k = key[p];
+            auto edge = [&](std::size_t q) { return key[q] > k ? 1 : (key[q] < k ? -1 : 0); };
             int delta = 0;
-            delta += x == 0 ? 1 : (key[p - 1] < k ? 1 : (key[p - 1] > k ? -1 : 0));
-            delta += x + 1 == width ? 1 : (key[p + 1] < k ? 1 : (key[p + 1] > k ? -1 : 0));
-            delta += y == 0 ? 1 : (key[p - width] < k ? 1 : (key[p - width] > k ? -1 : 0));
-            delta += y + 1 == height ? 1 : (key[p + width] < k ? 1 : (key[p + width] > k ? -1 : 0));
+            delta += x == 0 ? 1 : edge(p - 1);
+            delta += x + 1 == width ? 1 : edge(p + 1);
+            delta += y == 0 ? 1 : edge(p - width);
+            delta += y + 1 == height ? 1 : edge(p + width);
             perimeter[node] += delta;
         }
     }

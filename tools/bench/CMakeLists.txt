@@ -1,0 +1,3 @@
+# Benchmarks (not tests): see the README's "Benchmarks" section for the commands.
+add_executable(tree_bench tree_bench.cpp)
+target_link_libraries(tree_bench PRIVATE spt_tree spt_image)
