@@ -172,8 +172,14 @@ void write_image(const std::string& path, std::uint32_t width, std::uint32_t hei
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
     const fs::path target(path);
-    const fs::path temp = target.parent_path() /
-                          ("." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + target.extension().string());
+    // Keep the extension last: OIIO picks the writer from it. (Appending piecewise also avoids
+    // a GCC 12 false -Wrestrict on chained string concatenation.)
+    std::string temp_name = ".";
+    temp_name += target.stem().string();
+    temp_name += ".tmp";
+    temp_name += std::to_string(::getpid());
+    temp_name += target.extension().string();
+    const fs::path temp = target.parent_path() / temp_name;
     auto output = OIIO::ImageOutput::create(temp.string());
     if (!output) fail(kExitCantCreate, path + ": no image writer for this file extension");
     const bool is_float_format = std::string(output->format_name()) == "openexr";
