@@ -5,6 +5,7 @@
 #include <random>
 #include <tuple>
 
+#include "spt/cc_mask.hpp"
 #include "spt/component_tree.hpp"
 
 namespace {
@@ -200,6 +201,27 @@ TEST(ComponentTree, LevelRemovalIsTheTreeOfTheQuantizedImage) {
     std::vector<std::uint8_t> keep(tree.nodes.size());
     for (std::size_t n = 0; n < keep.size(); ++n) keep[n] = tree.nodes.level[n] % 3 == 0;
     expect_simplified_equals_rebuilt(img, keep, 4);
+}
+
+TEST(CcMask, EqualsTheDescendantsOfTheNode) {
+    const Img img = random_image(31, 22, 5, 9);
+    const auto tree = build(img, TreeKind::Max, 8);
+    const auto index = spt::build_subtree_index(tree.nodes, tree.pixel_node);
+    spt::CcMask mask;
+    for (std::uint32_t n = 0; n < tree.nodes.size(); ++n) {
+        spt::extract_cc_mask(tree.nodes, index, img.w, n, 1, mask);
+        std::uint64_t count = 0;
+        for (int y = 0; y < mask.height; ++y) {
+            for (int x = 0; x < mask.width; ++x) {
+                const int ix = x + mask.origin_x, iy = y + mask.origin_y;
+                const bool expected = ix >= 0 && iy >= 0 && ix < int(img.w) && iy < int(img.h) &&
+                                      is_ancestor_or_self(tree.nodes, n, tree.pixel_node[iy * img.w + ix]);
+                ASSERT_EQ(mask.inside[y * mask.width + x] != 0, expected) << "node " << n;
+                count += expected;
+            }
+        }
+        ASSERT_EQ(count, tree.nodes.area[n]);
+    }
 }
 
 TEST(LayerSelection, SelectsExactlyLPlusRootOnARamp) {
