@@ -368,3 +368,51 @@ TEST(SplineFit, MaxFitErrorSeesBadFits) {
 }
 
 }  // namespace
+
+namespace {
+
+Samples wiggle(int n) {
+    Samples s;
+    for (int i = 0; i < n; ++i) s.add(i * 0.9, 25 * std::sin(i / 17.0) + 5 * std::sin(i / 5.0), 4 + std::sin(i / 30.0));
+    return s;
+}
+
+TEST(SplineFit, LowerMaxDegreeIsHonoured) {
+    const Samples s = wiggle(300);
+    for (int deg : {1, 2}) {
+        spt::FitParams prm;
+        prm.max_degree = deg;
+        const auto l = fit(s, prm);
+        SCOPED_TRACE(deg);
+        check_well_formed(l, s);
+        check_within_tolerance(l, s, prm);
+        for (auto d : l.degree) EXPECT_LE(d, deg);
+    }
+}
+
+TEST(SplineFit, ZeroToleranceTerminatesWithExactPieces) {
+    const Samples s = wiggle(200);
+    spt::FitParams prm;
+    prm.tolerance_px = 0.0;
+    prm.radius_tolerance_px = 0.0;
+    const auto l = fit(s, prm);
+    check_well_formed(l, s);
+    const auto st = spt::max_fit_error(l, 0, l.size(), s.x.data(), s.y.data(), s.r.data(), s.size());
+    EXPECT_LT(st.max_position_error, 1e-3);
+    EXPECT_LT(st.max_radius_error, 1e-3);
+}
+
+TEST(SplineFit, FewerPointsThanSamplesAlways) {
+    // Short branches: the count of control points never exceeds the count of samples.
+    for (int n = 3; n <= 16; ++n) {
+        Samples s;
+        for (int i = 0; i < n; ++i) s.add(i, (i % 2) * 3.0, 1 + (i % 3));  // zig-zag, hard to fit
+        const auto l = fit(s);
+        SCOPED_TRACE(n);
+        check_well_formed(l, s);
+        check_within_tolerance(l, s);
+        for (std::size_t sp = 0; sp < l.size(); ++sp) EXPECT_LE(l.control_points(sp), n);
+    }
+}
+
+}  // namespace

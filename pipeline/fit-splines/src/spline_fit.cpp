@@ -124,6 +124,7 @@ struct Fitter {
     SplineList& out;
     int max_degree;
     std::size_t accepted_samples = 0, accepted_pieces = 0;  // pieces emitted so far in this branch
+    const double* tparam = nullptr;  // sample parameters in use: s.t (chord length) or s.tc
 
     // Chord-length parameters of samples [a, b] into s.t (uniform when the piece has no length).
     void parametrize(std::size_t a, std::size_t b) {
@@ -141,9 +142,33 @@ struct Fitter {
             for (std::size_t i = 1; i < m; ++i) s.t[i] = static_cast<double>(i) / static_cast<double>(m - 1);
         }
         s.t[m - 1] = 1.0;
+        tparam = s.t.data();
     }
 
-    // Least-squares control points for samples [a, b] with parameters s.t, end points fixed.
+    // Fit with `ncp` points, then `rounds` times replace each sample's parameter by its projection
+    // on the curve (kept non-decreasing, ends pinned) and refit: the chord-length parameters are
+    // only a first guess of where each sample belongs. Leaves tparam at the chord parameters.
+    bool corrected_fit(std::size_t a, std::size_t b, int p, int ncp, int rounds) {
+        const std::size_t m = b - a + 1;
+        tparam = s.t.data();
+        solve(a, b, p, ncp);
+        measure(a, b, p, ncp, false, true);
+        bool good = false;
+        for (int round = 0; round < rounds && !good; ++round) {
+            s.tc.resize(m);
+            double run = 0.0;
+            for (std::size_t i = 0; i < m; ++i) s.tc[i] = run = std::max(run, s.tp[i]);
+            s.tc[0] = 0.0;
+            s.tc[m - 1] = 1.0;
+            tparam = s.tc.data();
+            solve(a, b, p, ncp);
+            good = ok(measure(a, b, p, ncp, false, round + 1 < rounds));
+        }
+        tparam = s.t.data();
+        return good;
+    }
+
+    // Least-squares control points for samples [a, b] with parameters tparam, end points fixed.
     void solve(std::size_t a, std::size_t b, int p, int ncp) {
         assert(ncp > p && p >= 1 && static_cast<std::size_t>(ncp) <= b - a + 1);
         s.cx.resize(ncp);
@@ -168,7 +193,7 @@ struct Fitter {
         s.work += m;
         std::array<double, kBand> bs{};
         for (std::size_t i = 0; i < m; ++i) {
-            const int f = basis_at(s.t[i], ncp, p, bs.data());
+            const int f = basis_at(tparam[i], ncp, p, bs.data());
             const double sx = s.px[a + i], sy = s.py[a + i], sr = s.pr[a + i];
             for (int k = 0; k <= p; ++k) {
                 const int ck = f + k;
@@ -252,7 +277,8 @@ struct Fitter {
 
     // Errors of the trial spline in s.c* against samples [a, b]. With early_exit, stops at the
     // first sample beyond a tolerance (the result then only tells pass/fail).
-    FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit) {
+    FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit, bool record = false) {
+        if (record) s.tp.resize(b - a + 1);
         CurveView c;
         c.p = p;
         c.n = ncp;
@@ -271,7 +297,8 @@ struct Fitter {
         const std::size_t m = b - a + 1;
         for (std::size_t i = 0; i < m; ++i) {
             ++s.work;
-            const auto [tp, d2] = project(c, s.px[a + i], s.py[a + i], s.t[i], 4);
+            const auto [tp, d2] = project(c, s.px[a + i], s.py[a + i], tparam[i], 4);
+            if (record) s.tp[i] = tp;
             const double er = std::abs(eval_r(c, tp) - s.pr[a + i]);
             if (d2 > worst2) {
                 worst2 = d2;
@@ -340,7 +367,21 @@ struct Fitter {
         }
         if (good) {
             while (good - fail > 1) attempt(fail + (good - fail) / 2);
+            // One control point fewer may do with corrected parameters.
+            if (fail > p && fail >= 3 && corrected_fit(a, b, p, fail, 1)) {
+                good = fail;
+                s.kx = s.cx;
+                s.ky = s.cy;
+                s.kr = s.cr;
+            }
             emit(p, s.kx, s.ky, s.kr, good, m);
+            return;
+        }
+        // Near miss at the cap: corrected parameters may avoid a split.
+        if (ncp == cap && cap >= 3 && !ok(at_cap) &&
+            at_cap.max_position_error < 3.0 * prm.tolerance_px &&
+            at_cap.max_radius_error < 3.0 * prm.radius_tolerance_px && corrected_fit(a, b, p, cap, 1)) {
+            emit(p, s.cx, s.cy, s.cr, cap, m);
             return;
         }
         // Much longer than the pieces accepted so far in this branch: cut into chunks of about twice

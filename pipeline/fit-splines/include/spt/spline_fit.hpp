@@ -47,7 +47,8 @@ struct SplineList {
 // Reusable buffers; one per thread. Contents are meaningless between calls.
 struct FitScratch {
     std::vector<double> px, py, pr;     // cleaned samples of the branch
-    std::vector<double> t;              // sample parameters of the current piece
+    std::vector<double> t;              // chord-length sample parameters of the current piece
+    std::vector<double> tc, tp;         // corrected parameters, projections of the samples
     std::vector<double> band;           // banded normal matrix / its Cholesky factor
     std::vector<double> bx, by, br;     // right-hand sides / solutions
     std::vector<float> cx, cy, cr;      // control points of the current trial
