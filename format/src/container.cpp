@@ -214,7 +214,9 @@ void check_splines(const Channel& ch, const Reader& r) {
 
 const char* kind_name(TreeKind k) { return k == TreeKind::Max ? "max" : "min"; }
 
-nlohmann::json meta_json(const Document& doc) {
+}  // namespace
+
+nlohmann::json container_meta_json(const Document& doc) {
     nlohmann::json channels = nlohmann::json::array();
     for (const Channel& ch : doc.channels)
         channels.push_back({{"name", ch.name}, {"kind", kind_name(ch.kind)}, {"connectivity", ch.connectivity}});
@@ -222,6 +224,8 @@ nlohmann::json meta_json(const Document& doc) {
             {"color_model", doc.color_model}, {"channels", channels}, {"packed", doc.packed},
             {"lossless", doc.lossless}, {"quant_step", doc.quant_step}, {"meta", doc.meta}};
 }
+
+namespace {
 
 void check_document_header(const Document& doc, const Reader& r) {
     if (doc.bit_depth != 8 && doc.bit_depth != 16) r.bad("bit_depth must be 8 or 16");
@@ -385,7 +389,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
     check_document_header(doc, check);
     std::vector<std::uint8_t> out = make_header(kFormatMajor, kFormatMinor, 0);
 
-    const std::string meta = meta_json(doc).dump();
+    const std::string meta = container_meta_json(doc).dump();
     append_compressed_chunk(out, "META", std::vector<std::uint8_t>(meta.begin(), meta.end()));
 
     for (std::size_t ci = 0; ci < doc.channels.size(); ++ci) {

@@ -10,12 +10,14 @@ int main(int argc, char** argv) {
     bool json = false;
     std::int64_t node = -1;
     std::string channel;
+    bool raw_meta = false;
     return spt::run_tool(
         argc, argv, "inspect", "Print the header, chunks, channels and node attributes of a .spt container",
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("file", file, "Container to inspect (- = stdin)")->required();
             app.add_flag("--json", json, "Print JSON (schemas/inspect.schema.json)");
             app.add_option("--node", node, "Print this node's attributes, branches and splines")->check(CLI::NonNegativeNumber);
+            app.add_flag("--meta", raw_meta, "Print the META chunk's JSON object (schemas/meta.schema.json)");
             app.add_option("--channel", channel, "Channel name or index for --node (default: the first)");
         },
         [&](const spt::CommonOptions&) {
@@ -23,6 +25,10 @@ int main(int argc, char** argv) {
             const std::string name = file == "-" ? "<stdin>" : file;
             const spt::ContainerInfo info = spt::list_chunks(bytes, name);
             const spt::Document doc = spt::deserialize(bytes, name);
+            if (raw_meta) {
+                std::cout << spt::container_meta_json(doc).dump(json ? 2 : -1) << "\n";
+                return;
+            }
             if (node >= 0) {
                 if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
                 const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);

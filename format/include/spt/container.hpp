@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "spt/document.hpp"
+#include "spt/errors.hpp"
 
 namespace spt {
 
@@ -27,6 +28,11 @@ void write_container(const Document& doc, const std::string& path);
 // Whole-file helpers shared by every tool (same "-" and atomic-rename rules).
 std::vector<std::uint8_t> read_file_bytes(const std::string& path);
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes);
+
+// The META chunk's JSON object (schemas/meta.schema.json): image header, per-channel name,
+// kind and connectivity, packing parameters, and doc.meta under "meta". Dumped with
+// nlohmann dump() (sorted keys, no spaces) it is the META payload.
+nlohmann::json container_meta_json(const Document& doc);
 
 // The chunk table of a container, without decoding payloads (header and every chunk's checksum
 // are verified; the same errors as deserialize for a damaged layout). For `inspect`.

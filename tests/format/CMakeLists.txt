@@ -1,0 +1,18 @@
+set(SPT_GOLDEN_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../golden)
+
+add_executable(format_tests container_tests.cpp cp_codec_tests.cpp golden_tests.cpp)
+target_link_libraries(format_tests PRIVATE spt_format GTest::gtest_main)
+target_compile_definitions(format_tests PRIVATE SPT_GOLDEN_DIR="${SPT_GOLDEN_DIR}")
+gtest_discover_tests(format_tests DISCOVERY_TIMEOUT 60)
+
+# Writes tests/golden/*.spt (run by hand when a new format version adds golden files).
+add_executable(spt_golden_gen golden_gen.cpp)
+target_link_libraries(spt_golden_gen PRIVATE spt_format GTest::gtest)
+
+if(TARGET splinetree-inspect)
+  add_test(NAME format.inspect_json_schema
+           COMMAND ${SPLINETREE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validate_inspect.py
+                   $<TARGET_FILE:splinetree-inspect> ${CMAKE_CURRENT_SOURCE_DIR}/../../schemas
+                   ${SPT_GOLDEN_DIR}/v1.0-full.spt ${SPT_GOLDEN_DIR}/v1.0-packed.spt
+                   ${SPT_GOLDEN_DIR}/v1.0-minimal.spt ${SPT_GOLDEN_DIR}/v1.3-future-ancillary.spt)
+endif()

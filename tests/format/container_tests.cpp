@@ -1,0 +1,300 @@
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "spt/container.hpp"
+#include "spt/errors.hpp"
+#include "test_docs.hpp"
+
+namespace spt {
+namespace {
+
+using test::expect_same;
+
+// Throws spt::Error with exit 65 and a message starting with "name: "; returns the message.
+std::string expect_data_error(std::span<const std::uint8_t> bytes, const std::string& name = "x.spt") {
+    try {
+        (void)deserialize(bytes, name);
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitData) << e.what();
+        EXPECT_EQ(std::string(e.what()).rfind(name + ": ", 0), 0u) << e.what();
+        return e.what();
+    }
+    ADD_FAILURE() << "deserialize accepted damaged data";
+    return {};
+}
+
+// Rebuild a container from its chunks, letting `edit` replace/insert chunks.
+std::vector<std::uint8_t> chunk_bytes(const std::vector<std::uint8_t>& file, const ChunkInfo& c) {
+    const auto begin = file.begin() + static_cast<std::ptrdiff_t>(c.offset);
+    return {begin, begin + static_cast<std::ptrdiff_t>(kChunkHeaderSize + c.stored_length + kChunkTrailerSize)};
+}
+
+TEST(Container, RoundTripFullDocument) {
+    const Document d = test::make_full_document();
+    const auto bytes = serialize(d);
+    const Document back = deserialize(bytes, "full.spt");
+    expect_same(d, back);
+}
+
+TEST(Container, RoundTripPackedDocument) {
+    const Document d = test::make_packed_document();
+    const auto bytes = serialize(d);
+    expect_same(d, deserialize(bytes, "packed.spt"));
+}
+
+TEST(Container, RoundTripMinimalAndEmpty) {
+    expect_same(test::make_minimal_document(), deserialize(serialize(test::make_minimal_document()), "m"));
+    Document empty;
+    expect_same(empty, deserialize(serialize(empty), "e"));
+}
+
+TEST(Container, CanonicalBytes) {
+    for (const Document& d : {test::make_full_document(), test::make_packed_document(), test::make_minimal_document()}) {
+        const auto a = serialize(d);
+        const auto b = serialize(d);
+        EXPECT_EQ(a, b);
+        // Reading and writing again gives the same bytes.
+        EXPECT_EQ(serialize(deserialize(a, "a")), a);
+    }
+}
+
+TEST(Container, PackedQuantizesToGrid) {
+    Document d = test::make_packed_document();
+    d.channels[0].splines.x[0] = 1.06f;  // -> 1.0 on a 0.125 grid
+    d.channels[0].splines.r[1] = 2.19f;  // -> 2.25
+    const Document back = deserialize(serialize(d), "q");
+    EXPECT_EQ(back.channels[0].splines.x[0], 1.0f);
+    EXPECT_EQ(back.channels[0].splines.r[1], 2.25f);
+    EXPECT_EQ(serialize(back), serialize(deserialize(serialize(back), "q")));
+}
+
+TEST(Container, ChunkTableAndLayout) {
+    const auto bytes = serialize(test::make_full_document());
+    const ContainerInfo info = list_chunks(bytes, "full.spt");
+    EXPECT_EQ(info.major, 1);
+    EXPECT_EQ(info.minor, 0);
+    EXPECT_EQ(info.required_features, 0u);
+    std::vector<std::string> types;
+    for (const auto& c : info.chunks) types.push_back(c.type);
+    const std::vector<std::string> expected = {"META", "TREE", "ATTR", "SKEL", "SPLN", "TREE", "ATTR", "SPLN",
+                                               "TREE", "ATTR", "SKEL", "EDIT", "END "};
+    EXPECT_EQ(types, expected);
+    EXPECT_EQ(std::memcmp(bytes.data(), "\x89SPT\r\n\x1a\n", 8), 0);
+    EXPECT_EQ(info.chunks.front().offset, kHeaderSize);
+    const ChunkInfo& end = info.chunks.back();
+    EXPECT_EQ(end.offset + kChunkHeaderSize + kChunkTrailerSize, bytes.size());
+    for (const auto& c : info.chunks) EXPECT_TRUE(c.critical && c.known);
+}
+
+TEST(Container, EveryBitFlipIsRejected) {
+    const auto good = serialize(test::make_minimal_document());
+    ASSERT_LT(good.size(), 1000u);
+    int rejected = 0;
+    for (std::size_t i = 0; i < good.size(); ++i) {
+        for (int mask : {0x01, 0x02, 0x04, 0x08, 0x10, 0x20, 0x40, 0x80, 0xff}) {
+            auto bad = good;
+            bad[i] ^= static_cast<std::uint8_t>(mask);
+            SCOPED_TRACE("byte " + std::to_string(i) + " mask " + std::to_string(mask));
+            expect_data_error(bad);
+            ++rejected;
+        }
+    }
+    EXPECT_EQ(rejected, static_cast<int>(good.size()) * 9);
+}
+
+TEST(Container, EveryByteFlipOfFullDocumentIsRejected) {
+    const auto good = serialize(test::make_full_document());
+    for (std::size_t i = 0; i < good.size(); ++i) {
+        auto bad = good;
+        bad[i] ^= 0xff;
+        SCOPED_TRACE("byte " + std::to_string(i));
+        expect_data_error(bad);
+    }
+}
+
+TEST(Container, EveryTruncationIsRejected) {
+    for (const Document& d : {test::make_full_document(), test::make_packed_document()}) {
+        const auto good = serialize(d);
+        for (std::size_t n = 0; n < good.size(); ++n) {
+            SCOPED_TRACE("length " + std::to_string(n));
+            expect_data_error(std::span(good.data(), n));
+        }
+        // Extra bytes after END are refused too.
+        auto longer = good;
+        longer.push_back(0);
+        EXPECT_NE(expect_data_error(longer).find("after the END chunk"), std::string::npos);
+    }
+}
+
+struct Crafted : ::testing::Test {
+    Document doc = test::make_full_document();
+    std::vector<std::uint8_t> file = serialize(doc);
+    ContainerInfo info = list_chunks(file, "c");
+
+    // Header + chunks, with `extra` inserted before chunk number `at`.
+    std::vector<std::uint8_t> with_chunk(std::size_t at, const std::vector<std::uint8_t>& extra,
+                                         std::vector<std::uint8_t> header = {}) {
+        std::vector<std::uint8_t> out = header.empty() ? std::vector<std::uint8_t>(file.begin(), file.begin() + kHeaderSize) : header;
+        for (std::size_t i = 0; i < info.chunks.size(); ++i) {
+            if (i == at) out.insert(out.end(), extra.begin(), extra.end());
+            const auto c = chunk_bytes(file, info.chunks[i]);
+            out.insert(out.end(), c.begin(), c.end());
+        }
+        return out;
+    }
+    static std::vector<std::uint8_t> chunk(const char* type, const std::string& payload, std::uint32_t flags = 0) {
+        std::vector<std::uint8_t> out;
+        const std::vector<std::uint8_t> p(payload.begin(), payload.end());
+        append_chunk(out, type, flags, p, p.size());
+        return out;
+    }
+};
+
+TEST_F(Crafted, UnknownAncillaryChunkIsSkipped) {
+    const auto bytes = with_chunk(info.chunks.size() - 1, chunk("tEST", "future ancillary data"));
+    expect_same(doc, deserialize(bytes, "c"));
+    const auto bytes2 = with_chunk(3, chunk("zzzz", "", 0x80));  // unknown flags too
+    expect_same(doc, deserialize(bytes2, "c"));
+    const auto listed = list_chunks(bytes, "c");
+    EXPECT_FALSE(listed.chunks[listed.chunks.size() - 2].critical);
+    EXPECT_FALSE(listed.chunks[listed.chunks.size() - 2].known);
+}
+
+TEST_F(Crafted, UnknownCriticalChunkIsRefused) {
+    const auto msg = expect_data_error(with_chunk(2, chunk("TEST", "must understand")), "c");
+    EXPECT_NE(msg.find("c: TEST: unknown critical chunk"), std::string::npos) << msg;
+}
+
+TEST_F(Crafted, NewerMinorIsRead) {
+    const auto bytes = with_chunk(info.chunks.size(), {}, make_header(1, 9, 0));
+    expect_same(doc, deserialize(bytes, "c"));
+    const auto bytes2 = with_chunk(1, chunk("nEWa", "x"), make_header(1, 3, 0));
+    expect_same(doc, deserialize(bytes2, "c"));
+}
+
+TEST_F(Crafted, NewerMajorAndUnknownFeaturesAreRefused) {
+    auto msg = expect_data_error(with_chunk(info.chunks.size(), {}, make_header(2, 0, 0)), "c");
+    EXPECT_NE(msg.find("unsupported format version 2.0"), std::string::npos) << msg;
+    msg = expect_data_error(with_chunk(info.chunks.size(), {}, make_header(0, 1, 0)), "c");
+    EXPECT_NE(msg.find("unsupported format version"), std::string::npos) << msg;
+    msg = expect_data_error(with_chunk(info.chunks.size(), {}, make_header(1, 1, 4)), "c");
+    EXPECT_NE(msg.find("unknown features"), std::string::npos) << msg;
+}
+
+TEST_F(Crafted, StructuralErrorsWithValidChecksums) {
+    // META not first.
+    {
+        std::vector<std::uint8_t> out(file.begin(), file.begin() + kHeaderSize);
+        for (std::size_t i : {1, 0}) {
+            const auto c = chunk_bytes(file, info.chunks[i]);
+            out.insert(out.end(), c.begin(), c.end());
+        }
+        for (std::size_t i = 2; i < info.chunks.size(); ++i) {
+            const auto c = chunk_bytes(file, info.chunks[i]);
+            out.insert(out.end(), c.begin(), c.end());
+        }
+        EXPECT_NE(expect_data_error(out, "c").find("first chunk must be META"), std::string::npos);
+    }
+    // Missing END.
+    {
+        std::vector<std::uint8_t> out(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(info.chunks.back().offset));
+        EXPECT_NE(expect_data_error(out, "c").find("missing END"), std::string::npos);
+    }
+    // A TREE with parent[1] = 1 (not topologically sorted), built by hand.
+    {
+        Document d = test::make_minimal_document();
+        std::vector<std::uint8_t> out = make_header(1, 0, 0);
+        const std::string meta = container_meta_json(d).dump();
+        append_chunk(out, "META", 0, std::span(reinterpret_cast<const std::uint8_t*>(meta.data()), meta.size()), meta.size());
+        std::vector<std::uint8_t> tree;
+        auto u32 = [&](std::uint32_t v) { for (int i = 0; i < 4; ++i) tree.push_back(static_cast<std::uint8_t>(v >> (8 * i))); };
+        auto u16 = [&](std::uint16_t v) { for (int i = 0; i < 2; ++i) tree.push_back(static_cast<std::uint8_t>(v >> (8 * i))); };
+        auto u64 = [&](std::uint64_t v) { for (int i = 0; i < 8; ++i) tree.push_back(static_cast<std::uint8_t>(v >> (8 * i))); };
+        // channel 0, 2 nodes, no pixel map; then planar parent, level, area, x0, y0, x1, y1, perimeter, depth
+        u32(0); u32(2); tree.push_back(0);
+        u32(0); u32(1); u16(1); u16(2); u64(1); u64(1);
+        u32(0); u32(0); u32(0); u32(0); u32(1); u32(1); u32(1); u32(1);
+        u64(4); u64(4); u32(0); u32(1);
+        append_chunk(out, "TREE", 0, tree, tree.size());
+        append_chunk(out, "END ", 0, {}, 0);
+        const auto msg = expect_data_error(out, "c");
+        EXPECT_NE(msg.find("c: TREE: parent[1] = 1 is not < 1"), std::string::npos) << msg;
+        // The same with a correct parent is accepted.
+        out.resize(kHeaderSize);
+        append_chunk(out, "META", 0, std::span(reinterpret_cast<const std::uint8_t*>(meta.data()), meta.size()), meta.size());
+        tree[13] = 0;  // parent[1] = 0
+        append_chunk(out, "TREE", 0, tree, tree.size());
+        append_chunk(out, "END ", 0, {}, 0);
+        const Document ok = deserialize(out, "c");
+        EXPECT_EQ(ok.channels[0].tree.parent, (std::vector<std::uint32_t>{0, 0}));
+        EXPECT_EQ(ok.channels[0].tree.children, (std::vector<std::uint32_t>{1}));
+    }
+    // A compressed flag on a chunk whose payload is not zstd.
+    {
+        std::vector<std::uint8_t> out = make_header(1, 0, 0);
+        const std::string meta = container_meta_json(Document{}).dump();
+        append_chunk(out, "META", 1, std::span(reinterpret_cast<const std::uint8_t*>(meta.data()), meta.size()), 1000);
+        append_chunk(out, "END ", 0, {}, 0);
+        EXPECT_NE(expect_data_error(out, "c").find("c: META: zstd"), std::string::npos);
+    }
+}
+
+TEST(Container, SerializeRejectsInconsistentDocuments) {
+    Document d = test::make_full_document();
+    d.channels[0].tree.parent[3] = 4;
+    EXPECT_THROW((void)serialize(d), Error);
+    d = test::make_full_document();
+    d.channels[1].splines.spline_cp_offset.back() = 99;
+    EXPECT_THROW((void)serialize(d), Error);
+    d = test::make_full_document();
+    d.channels[0].pixel_node.pop_back();
+    EXPECT_THROW((void)serialize(d), Error);
+    d = test::make_full_document();
+    d.channels[0].skeletons.x[0] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW((void)serialize(d), Error);
+}
+
+TEST(Files, AtomicWriteReadAndErrors) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("spt_format_test_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string path = (dir / "out.spt").string();
+    const Document d = test::make_full_document();
+    write_container(d, path);
+    expect_same(d, read_container(path));
+    // No temporary left behind.
+    int files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.is_regular_file();
+    EXPECT_EQ(files, 1);
+    try {
+        (void)read_container((dir / "missing.spt").string());
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitNoInput);
+    }
+    try {
+        write_container(d, (dir / "no" / "such" / "dir.spt").string());
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitCantCreate);
+    }
+    // A damaged file names itself in the message.
+    {
+        std::ofstream(dir / "bad.spt") << "not a container";
+        try {
+            (void)read_container((dir / "bad.spt").string());
+            ADD_FAILURE();
+        } catch (const Error& e) {
+            EXPECT_EQ(e.exit_code, kExitData);
+            EXPECT_NE(std::string(e.what()).find("bad.spt: header:"), std::string::npos);
+        }
+    }
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace spt
