@@ -1,0 +1,532 @@
+// CPU version of the collapsed-boundary saliency skeleton (see skeleton.hpp for the conventions).
+// Everything runs on a padded copy of the crop (1 pixel of zeros on every side), so neighbour
+// accesses never need bounds checks. All loops are iterative; scratch buffers are reused.
+#include "spt/skeleton.hpp"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "spt/errors.hpp"
+
+namespace spt {
+namespace {
+
+constexpr std::int32_t kNoSite = -(1 << 29);
+constexpr std::int32_t kNoSiteBelow = (1 << 29);
+constexpr float kHugeImportance = 1e30f;
+
+// Simple-point table for 8-connected foreground / 4-connected background (Yokoi connectivity
+// number == 1). Bit k of the index = neighbour k, counter-clockwise from East:
+// 0 E, 1 NE, 2 N, 3 NW, 4 W, 5 SW, 6 S, 7 SE.
+constexpr std::array<std::uint8_t, 256> make_simple_table() {
+    std::array<std::uint8_t, 256> t{};
+    for (int m = 0; m < 256; ++m) {
+        int n8 = 0;
+        for (int k = 0; k < 8; k += 2) {
+            const int a = 1 - ((m >> k) & 1);
+            const int b = 1 - ((m >> ((k + 1) & 7)) & 1);
+            const int c = 1 - ((m >> ((k + 2) & 7)) & 1);
+            n8 += a - a * b * c;
+        }
+        t[static_cast<std::size_t>(m)] = n8 == 1 ? 1 : 0;
+    }
+    return t;
+}
+constexpr std::array<std::uint8_t, 256> kSimple = make_simple_table();
+
+template <class T>
+void ensure_size(std::vector<T>& v, std::size_t n) {
+    if (v.size() < n) v.resize(n);
+}
+
+struct Grid {
+    int pw, ph;
+    // Neighbour offsets in tracing order NW, N, NE, W, E, SW, S, SE.
+    std::array<std::int32_t, 8> nb;
+    // Neighbour offsets in Yokoi order E, NE, N, NW, W, SW, S, SE.
+    std::array<std::int32_t, 8> yk;
+};
+
+inline unsigned neighbour_mask_yokoi(const std::uint8_t* s, std::int32_t i, const Grid& g) {
+    unsigned m = 0;
+    for (int k = 0; k < 8; ++k) m |= (s[i + g.yk[static_cast<std::size_t>(k)]] != 0 ? 1u : 0u) << k;
+    return m;
+}
+
+inline int neighbour_count(const std::uint8_t* s, std::int32_t i, const Grid& g) {
+    int c = 0;
+    for (int k = 0; k < 8; ++k) c += s[i + g.nb[static_cast<std::size_t>(k)]] != 0 ? 1 : 0;
+    return c;
+}
+
+// Radius from the squared distance D to the nearest outside pixel: the disc
+// (x - cx)^2 + (y - cy)^2 <= (r + 0.5)^2 = D - 0.5 holds exactly the lattice points strictly closer
+// than that outside pixel (squared distances are integers), i.e. the maximal inscribed digital disc.
+inline double radius_of(std::int32_t d2) { return std::sqrt(static_cast<double>(d2) - 0.5) - 0.5; }
+
+// Step 1 + EDT phase 1 (down pass). The padded grid has a margin of kMargin zero pixels, so every
+// site (an outside pixel 4-adjacent to the shape) has all its neighbours inside the array.
+// cracks[i] for a shape pixel: bit s = side s (top, right, bottom, left) faces an outside pixel;
+// for an outside pixel: kSiteBit if it is a site.
+constexpr int kMargin = 2;
+constexpr std::uint8_t kSiteBit = 0x10;
+
+void build_mask_and_boundary(const ShapeView& shape, SkeletonScratch& s, const Grid& g, bool& any_inside) {
+    const int pw = g.pw, ph = g.ph;
+    std::uint8_t* m = s.mask.data();
+    std::memset(m, 0, static_cast<std::size_t>(pw) * kMargin);
+    std::memset(m + static_cast<std::size_t>(ph - kMargin) * static_cast<std::size_t>(pw), 0,
+                static_cast<std::size_t>(pw) * kMargin);
+    unsigned any = 0;
+    for (int y = 0; y < shape.height; ++y) {
+        std::uint8_t* row = m + static_cast<std::size_t>(y + kMargin) * static_cast<std::size_t>(pw);
+        const std::uint8_t* src = shape.inside + static_cast<std::size_t>(y) * static_cast<std::size_t>(shape.width);
+        row[0] = row[1] = 0;
+        row[pw - 1] = row[pw - 2] = 0;
+        for (int x = 0; x < shape.width; ++x) {
+            const std::uint8_t v = src[x] != 0 ? 1 : 0;
+            row[x + kMargin] = v;
+            any |= v;
+        }
+    }
+    any_inside = any != 0;
+    if (!any_inside) return;
+
+    std::uint8_t* cr = s.cracks.data();
+    std::int32_t* cs = s.col_site.data();
+    std::int32_t* contour = s.contour.data();
+    s.boundary.clear();
+    for (int x = 0; x < pw; ++x) cs[x] = kNoSite;
+    for (int y = 1; y < ph - 1; ++y) {
+        const std::int32_t base = y * pw;
+        cs[base] = cs[base - pw];
+        cs[base + pw - 1] = cs[base - 1];
+        cr[base] = 0;
+        cr[base + pw - 1] = 0;
+        for (int x = 1; x < pw - 1; ++x) {
+            const std::int32_t i = base + x;
+            const unsigned t = m[i - pw], r = m[i + 1], b = m[i + pw], l = m[i - 1];
+            unsigned bits;
+            if (m[i]) {
+                bits = (t ^ 1u) | ((r ^ 1u) << 1) | ((b ^ 1u) << 2) | ((l ^ 1u) << 3);
+                if (bits) s.boundary.push_back(i);
+                cs[i] = cs[i - pw];
+            } else {
+                bits = (t | r | b | l) ? kSiteBit : 0u;
+                if (bits) {
+                    contour[i] = -1;
+                    cs[i] = y;
+                } else {
+                    cs[i] = cs[i - pw];
+                }
+            }
+            cr[i] = static_cast<std::uint8_t>(bits);
+        }
+    }
+    const std::int32_t last = (ph - 1) * pw;
+    for (int x = 0; x < pw; ++x) cs[last + x] = cs[last - pw + x];
+}
+
+// EDT phase 1 (up pass): nearest site row in the column, above or below.
+void column_pass_up(SkeletonScratch& s, const Grid& g) {
+    const int pw = g.pw, ph = g.ph;
+    std::int32_t* below = s.env_col.data();  // borrowed: pw entries
+    for (int x = 0; x < pw; ++x) below[x] = kNoSiteBelow;
+    const std::uint8_t* cr = s.cracks.data();
+    std::int32_t* cs = s.col_site.data();
+    for (int y = ph - 2; y >= 1; --y) {
+        const std::int32_t base = y * pw;
+        for (int x = 1; x < pw - 1; ++x) {
+            const std::int32_t i = base + x;
+            if (cr[i] & kSiteBit) below[x] = y;
+            const std::int32_t up = cs[i];
+            const std::int32_t dn = below[x];
+            cs[i] = (dn - y < y - up) ? dn : up;
+        }
+    }
+}
+
+// Step 2: arc-length parameterization by crack following. Every boundary crack (a side of a shape
+// pixel facing an outside pixel) belongs to exactly one closed crack loop. Walking a loop visits, in
+// order, the outside pixels across its cracks (the sites of one contour: the outer boundary, or the
+// pixels lining a hole); the parameter is the length of that chain of sites (steps 1 or sqrt(2)).
+void parameterize_contours(SkeletonScratch& s, const Grid& g, bool eight) {
+    const int pw = g.pw;
+    const std::array<std::int32_t, 4> fwd{1, pw, -1, -pw};   // top: +x, right: +y, bottom: -x, left: -y
+    const std::array<std::int32_t, 4> out{-pw, 1, pw, -1};   // outward normal of each side
+    const std::uint8_t* m = s.mask.data();
+    std::uint8_t* cr = s.cracks.data();
+    float* param = s.param.data();
+    std::int32_t* contour = s.contour.data();
+    s.contour_length.clear();
+    constexpr double kDiag = 1.4142135623730951;
+    for (const std::int32_t b : s.boundary) {
+        while ((cr[b] & 0xF) != 0) {
+            const int s0 = std::countr_zero(static_cast<unsigned>(cr[b]));
+            const std::int32_t cid = static_cast<std::int32_t>(s.contour_length.size());
+            const std::int32_t o0 = b + out[static_cast<std::size_t>(s0)];
+            if (contour[o0] < 0) {
+                contour[o0] = cid;
+                param[o0] = 0.f;
+            }
+            double len = 0.0;
+            std::int32_t p = b;
+            int side = s0;
+            for (;;) {
+                cr[p] = static_cast<std::uint8_t>(cr[p] & ~(1u << side));
+                const std::int32_t r = p + fwd[static_cast<std::size_t>(side)];
+                const std::int32_t q = r + out[static_cast<std::size_t>(side)];
+                std::int32_t np;
+                int ns;
+                double step;
+                if (m[q] && (m[r] || eight)) {  // concave turn: same outside pixel
+                    np = q;
+                    ns = (side + 3) & 3;
+                    step = 0.0;
+                } else if (m[r]) {  // straight on
+                    np = r;
+                    ns = side;
+                    step = 1.0;
+                } else {  // convex turn around p: the outside pixel moves diagonally
+                    np = p;
+                    ns = (side + 1) & 3;
+                    step = kDiag;
+                }
+                if (np == b && ns == s0) {
+                    len += step;
+                    break;
+                }
+                if (step != 0.0) {
+                    len += step;
+                    const std::int32_t o = np + out[static_cast<std::size_t>(ns)];
+                    if (contour[o] < 0) {
+                        contour[o] = cid;
+                        param[o] = static_cast<float>(len);
+                    }
+                }
+                p = np;
+                side = ns;
+            }
+            s.contour_length.push_back(static_cast<float>(len));
+        }
+    }
+}
+
+// EDT phase 2 (Felzenszwalb-Huttenlocher lower envelope per row), carrying the site.
+void row_pass(SkeletonScratch& s, const Grid& g) {
+    const int pw = g.pw, ph = g.ph;
+    const std::int32_t* cs = s.col_site.data();
+    std::int32_t* site = s.site.data();
+    std::int32_t* d2 = s.dist2.data();
+    std::int32_t* v = s.env_col.data();
+    double* z = s.env_z.data();
+    std::int64_t* f = s.env_f.data();
+    const std::uint8_t* m = s.mask.data();
+    for (int y = 1; y < ph - 1; ++y) {
+        const std::int32_t base = y * pw;
+        // Skip rows with no shape pixel quickly? Rows always have valid columns if the shape is
+        // non-empty; outputs are only read at shape pixels.
+        int k = -1;
+        for (int x = 1; x < pw - 1; ++x) {
+            const std::int32_t c = cs[base + x];
+            if (c == kNoSite) continue;
+            const std::int64_t gy = y - c;
+            const std::int64_t fx = gy * gy;
+            const std::int64_t hx = fx + static_cast<std::int64_t>(x) * x;
+            double sx = -std::numeric_limits<double>::infinity();
+            while (k >= 0) {
+                const std::int64_t vk = v[k];
+                sx = static_cast<double>(hx - (f[k] + vk * vk)) / static_cast<double>(2 * (x - vk));
+                if (sx <= z[k]) {
+                    --k;
+                    sx = -std::numeric_limits<double>::infinity();
+                } else {
+                    break;
+                }
+            }
+            ++k;
+            v[k] = x;
+            f[k] = fx;
+            z[k] = sx;
+        }
+        if (k < 0) continue;
+        z[k + 1] = std::numeric_limits<double>::infinity();
+        int j = 0;
+        for (int u = 1; u < pw - 1; ++u) {
+            while (z[j + 1] < u) ++j;
+            const std::int32_t i = base + u;
+            if (!m[i]) continue;
+            const std::int32_t vx = v[j];
+            const std::int32_t du = u - vx;
+            site[i] = cs[base + vx] * pw + vx;
+            d2[i] = static_cast<std::int32_t>(du * du + f[j]);
+        }
+    }
+}
+
+// Step 4: importance + saliency selection; fills skel (0/1) and skel_list.
+void select_skeleton(SkeletonScratch& s, const Grid& g, const SkeletonParams& p) {
+    const int pw = g.pw, ph = g.ph;
+    const std::uint8_t* m = s.mask.data();
+    const std::int32_t* site = s.site.data();
+    const std::int32_t* d2 = s.dist2.data();
+    const float* param = s.param.data();
+    const std::int32_t* contour = s.contour.data();
+    const float* clen = s.contour_length.data();
+    std::uint8_t* sk = s.skel.data();
+    std::memset(sk, 0, static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph));
+    s.skel_list.clear();
+    const float floor_imp = static_cast<float>(p.importance_floor);
+    const double sig = std::max(0.0, p.saliency);
+    const bool keep0 = p.keep_zero_radius;
+    for (int y = 1; y < ph - 1; ++y) {
+        const std::int32_t base = y * pw;
+        for (int x = 1; x < pw - 1; ++x) {
+            const std::int32_t i = base + x;
+            if (!m[i]) continue;
+            const std::int32_t r2 = d2[i];
+            if (r2 <= 1 && !keep0) continue;  // a boundary pixel: the reference's "radius 0"
+            const std::int32_t a = site[i];
+            const std::int32_t ca = contour[a];
+            const float pa = param[a];
+            float imp = 0.f;
+            for (const std::int32_t n : {i + 1, i + pw}) {
+                if (!m[n]) continue;
+                const std::int32_t b = site[n];
+                if (b == a) continue;
+                if (contour[b] != ca) {
+                    imp = kHugeImportance;
+                    break;
+                }
+                float d = std::fabs(pa - param[b]);
+                d = std::min(d, clen[ca] - d);
+                imp = std::max(imp, d);
+            }
+            if (!(imp > floor_imp)) continue;
+            if (static_cast<double>(imp) < sig * radius_of(r2)) continue;
+            sk[i] = 1;
+            s.skel_list.push_back(i);
+        }
+    }
+}
+
+// Step 5a: thin to one pixel. Directional parallel thinning (Rosenfeld): in each sub-iteration,
+// all pixels that are border pixels in one direction (N, S, E, W neighbour unset), 8-simple and not
+// end points (>= 2 neighbours) are found on the current state and then removed together. This
+// preserves 8-connectivity, holes and end points and, unlike sequential raster deletion, does not
+// erode 2-pixel-thick lines from one end. Repeated until stable (usually 1-2 rounds).
+void thin(SkeletonScratch& s, const Grid& g) {
+    std::uint8_t* sk = s.skel.data();
+    const std::array<std::int32_t, 4> dir{-g.pw, g.pw, 1, -1};
+    std::vector<std::int32_t>& cand = s.fragment;
+    bool changed = true;
+    while (changed) {
+        changed = false;
+        for (const std::int32_t d : dir) {
+            cand.clear();
+            for (const std::int32_t i : s.skel_list) {
+                if (!sk[i] || sk[i + d]) continue;
+                const unsigned nm = neighbour_mask_yokoi(sk, i, g);
+                if (std::popcount(nm) >= 2 && kSimple[nm]) cand.push_back(i);
+            }
+            for (const std::int32_t i : cand) sk[i] = 0;
+            changed |= !cand.empty();
+        }
+        if (changed) std::erase_if(s.skel_list, [sk](std::int32_t i) { return sk[i] == 0; });
+    }
+}
+
+// Step 5b: remove 8-connected fragments with fewer than min_px pixels. The fragment holding the
+// deepest skeleton pixel (largest radius, first in raster order) is always kept, so a small shape
+// whose whole skeleton is short (a disc: one pixel) is not erased.
+void drop_small_fragments(SkeletonScratch& s, const Grid& g, double min_px) {
+    std::uint8_t* sk = s.skel.data();
+    std::uint8_t* vis = s.visited.data();
+    const std::int32_t* d2 = s.dist2.data();
+    std::int32_t deepest = -1;
+    for (const std::int32_t i : s.skel_list) {
+        vis[i] = 0;
+        if (deepest < 0 || d2[i] > d2[deepest]) deepest = i;
+    }
+    bool removed = false;
+    for (const std::int32_t i : s.skel_list) {
+        if (vis[i]) continue;
+        s.fragment.clear();
+        s.stack.clear();
+        s.stack.push_back(i);
+        vis[i] = 1;
+        bool keep = false;
+        while (!s.stack.empty()) {
+            const std::int32_t c = s.stack.back();
+            s.stack.pop_back();
+            s.fragment.push_back(c);
+            keep |= c == deepest;
+            for (const std::int32_t o : g.nb) {
+                const std::int32_t n = c + o;
+                if (sk[n] && !vis[n]) {
+                    vis[n] = 1;
+                    s.stack.push_back(n);
+                }
+            }
+        }
+        if (!keep && static_cast<double>(s.fragment.size()) < min_px) {
+            for (const std::int32_t c : s.fragment) sk[c] = 0;
+            removed = true;
+        }
+    }
+    if (removed) std::erase_if(s.skel_list, [sk](std::int32_t i) { return sk[i] == 0; });
+}
+
+void emit_point(BranchList& out, const SkeletonScratch& s, const Grid& g, const ShapeView& shape, std::int32_t i) {
+    const int px = i % g.pw;
+    const int py = i / g.pw;
+    out.x.push_back(static_cast<float>(shape.origin_x + px - kMargin));
+    out.y.push_back(static_cast<float>(shape.origin_y + py - kMargin));
+    out.r.push_back(static_cast<float>(radius_of(s.dist2[static_cast<std::size_t>(i)])));
+}
+
+void close_branch(BranchList& out) { out.branch_point_offset.push_back(static_cast<std::uint32_t>(out.x.size())); }
+
+// Step 6: branch tracing. skel[i] holds 1 + (number of skeleton 8-neighbours) for skeleton pixels.
+void trace_branches(SkeletonScratch& s, const Grid& g, const ShapeView& shape, BranchList& out) {
+    std::uint8_t* sk = s.skel.data();
+    std::uint8_t* vis = s.visited.data();
+    for (const std::int32_t i : s.skel_list) {
+        sk[i] = static_cast<std::uint8_t>(1 + neighbour_count(sk, i, g));
+        vis[i] = 0;
+    }
+    auto is_chain = [sk](std::int32_t i) { return sk[i] == 3; };  // exactly two neighbours
+    auto other_neighbour = [&](std::int32_t cur, std::int32_t prev) {
+        for (const std::int32_t o : g.nb) {
+            const std::int32_t n = cur + o;
+            if (sk[n] && n != prev) return n;
+        }
+        return prev;  // unreachable for a chain pixel
+    };
+    // Branches from graph nodes (degree != 2).
+    for (const std::int32_t i : s.skel_list) {
+        if (is_chain(i)) continue;
+        if (sk[i] == 1) {  // isolated pixel: a disc
+            emit_point(out, s, g, shape, i);
+            close_branch(out);
+            continue;
+        }
+        for (const std::int32_t o : g.nb) {
+            const std::int32_t n = i + o;
+            if (!sk[n]) continue;
+            if (!is_chain(n)) {
+                if (n > i) {  // two adjacent nodes: one 2-point branch, emitted once
+                    emit_point(out, s, g, shape, i);
+                    emit_point(out, s, g, shape, n);
+                    close_branch(out);
+                }
+                continue;
+            }
+            if (vis[n]) continue;
+            emit_point(out, s, g, shape, i);
+            std::int32_t prev = i;
+            std::int32_t cur = n;
+            for (;;) {
+                emit_point(out, s, g, shape, cur);
+                if (!is_chain(cur)) break;
+                vis[cur] = 1;
+                const std::int32_t next = other_neighbour(cur, prev);
+                prev = cur;
+                cur = next;
+            }
+            close_branch(out);
+        }
+    }
+    // Closed loops without any node.
+    for (const std::int32_t i : s.skel_list) {
+        if (!is_chain(i) || vis[i]) continue;
+        vis[i] = 1;
+        emit_point(out, s, g, shape, i);
+        std::int32_t prev = i;
+        std::int32_t cur = other_neighbour(i, -1);
+        for (;;) {
+            emit_point(out, s, g, shape, cur);
+            if (cur == i) break;
+            vis[cur] = 1;
+            const std::int32_t next = other_neighbour(cur, prev);
+            prev = cur;
+            cur = next;
+        }
+        close_branch(out);
+    }
+}
+
+void emit_fallback(SkeletonScratch& s, const Grid& g, const ShapeView& shape, BranchList& out) {
+    const std::uint8_t* m = s.mask.data();
+    std::int32_t best = -1;
+    std::int32_t best_d2 = -1;
+    for (int y = 1; y < g.ph - 1; ++y) {
+        for (int x = 1; x < g.pw - 1; ++x) {
+            const std::int32_t i = y * g.pw + x;
+            if (m[i] && s.dist2[static_cast<std::size_t>(i)] > best_d2) {
+                best_d2 = s.dist2[static_cast<std::size_t>(i)];
+                best = i;
+            }
+        }
+    }
+    if (best < 0) return;
+    emit_point(out, s, g, shape, best);
+    close_branch(out);
+}
+
+}  // namespace
+
+void skeletonize_shape(const ShapeView& shape, const SkeletonParams& params, SkeletonScratch& s, BranchList& out) {
+    if (shape.width < 0 || shape.height < 0) fail(kExitData, "skeletonize_shape: negative shape size");
+    if (shape.width == 0 || shape.height == 0) return;
+    if (shape.inside == nullptr) fail(kExitData, "skeletonize_shape: null shape pixels");
+    if (static_cast<std::int64_t>(shape.width + 2 * kMargin) * (shape.height + 2 * kMargin) > (std::int64_t{1} << 30) ||
+        shape.width > (1 << 15) || shape.height > (1 << 15))
+        fail(kExitData, "skeletonize_shape: shape too large (" + std::to_string(shape.width) + "x" +
+                            std::to_string(shape.height) + ")");
+    if (out.branch_point_offset.empty()) out.branch_point_offset.push_back(0);
+
+    Grid g{};
+    g.pw = shape.width + 2 * kMargin;
+    g.ph = shape.height + 2 * kMargin;
+    const std::int32_t pw = g.pw;
+    g.nb = {-pw - 1, -pw, -pw + 1, -1, 1, pw - 1, pw, pw + 1};
+    g.yk = {1, -pw + 1, -pw, -pw - 1, -1, pw - 1, pw, pw + 1};
+    s.pw = g.pw;
+    s.ph = g.ph;
+
+    const std::size_t n = static_cast<std::size_t>(g.pw) * static_cast<std::size_t>(g.ph);
+    ensure_size(s.mask, n);
+    ensure_size(s.cracks, n);
+    ensure_size(s.param, n);
+    ensure_size(s.contour, n);
+    ensure_size(s.col_site, n);
+    ensure_size(s.site, n);
+    ensure_size(s.dist2, n);
+    ensure_size(s.skel, n);
+    ensure_size(s.visited, n);
+    ensure_size(s.env_col, static_cast<std::size_t>(g.pw) + 1);
+    ensure_size(s.env_z, static_cast<std::size_t>(g.pw) + 2);
+    ensure_size(s.env_f, static_cast<std::size_t>(g.pw) + 1);
+
+    bool any = false;
+    build_mask_and_boundary(shape, s, g, any);
+    if (!any) return;
+    column_pass_up(s, g);
+    parameterize_contours(s, g, params.eight_connected);
+    row_pass(s, g);
+    select_skeleton(s, g, params);
+    thin(s, g);
+    if (params.min_fragment_px > 0) drop_small_fragments(s, g, params.min_fragment_px);
+
+    const std::size_t before = out.branch_count();
+    trace_branches(s, g, shape, out);
+    if (out.branch_count() == before && params.fallback_point) emit_fallback(s, g, shape, out);
+}
+
+}  // namespace spt

@@ -1,0 +1,63 @@
+#include "spt/skeletonize_stage.hpp"
+
+#include <cmath>
+
+#include "spt/cc_mask.hpp"
+#include "spt/errors.hpp"
+#include "spt/parallel.hpp"
+
+namespace spt {
+
+nlohmann::json skeletonize_params_json(const SkeletonizeParams& params) {
+    return {{"saliency", params.saliency},
+            {"importance_floor", params.importance_floor},
+            {"min_fragment", params.min_fragment}};
+}
+
+void skeletonize_document(Document& doc, const SkeletonizeParams& params, int threads) {
+    const std::size_t pixels = std::size_t(doc.width) * doc.height;
+    SkeletonParams shape_params;
+    shape_params.saliency = params.saliency;
+    shape_params.importance_floor = params.importance_floor;
+    shape_params.min_fragment_px = params.min_fragment * std::sqrt(double(pixels));
+
+    for (Channel& channel : doc.channels) {
+        if (channel.tree.size() == 0 || channel.pixel_node.size() != pixels)
+            fail(kExitData, "channel " + channel.name +
+                                " has no tree pixel map: run `splinetree tree` first (skeletonize needs its output)");
+        shape_params.eight_connected = channel.connectivity == 8;
+        const SubtreeIndex index = build_subtree_index(channel.tree, channel.pixel_node);
+        const std::size_t n = channel.tree.size();
+        std::vector<BranchList> per_node(n);
+        const int workers = resolve_threads(threads);
+        std::vector<SkeletonScratch> scratch(std::size_t(workers));
+        std::vector<CcMask> masks(std::size_t(workers));
+        // Node 0 (the root, the whole image at the lowest level) is painted as background and
+        // needs no skeleton.
+        parallel_for(n - 1, workers, [&](int w, std::size_t i) {
+            const std::uint32_t node = std::uint32_t(i + 1);
+            CcMask& mask = masks[std::size_t(w)];
+            extract_cc_mask(channel.tree, index, doc.width, node, 1, mask);
+            const ShapeView view{mask.inside.data(), mask.width, mask.height, mask.origin_x, mask.origin_y};
+            skeletonize_shape(view, shape_params, scratch[std::size_t(w)], per_node[node]);
+        });
+
+        Skeletons& skel = channel.skeletons;
+        skel = {};
+        skel.node_branch_offset.assign(n + 1, 0);
+        skel.branch_point_offset.assign(1, 0);
+        for (std::size_t node = 0; node < n; ++node) {
+            const BranchList& b = per_node[node];
+            for (std::size_t k = 0; k < b.branch_count(); ++k)
+                skel.branch_point_offset.push_back(std::uint32_t(skel.x.size() + b.branch_point_offset[k + 1]));
+            skel.x.insert(skel.x.end(), b.x.begin(), b.x.end());
+            skel.y.insert(skel.y.end(), b.y.begin(), b.y.end());
+            skel.r.insert(skel.r.end(), b.r.begin(), b.r.end());
+            skel.node_branch_offset[node + 1] = std::uint32_t(skel.branch_point_offset.size() - 1);
+        }
+        channel.has_skeletons = true;
+    }
+    doc.meta["stages"]["skeletonize"] = skeletonize_params_json(params);
+}
+
+}  // namespace spt

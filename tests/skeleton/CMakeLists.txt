@@ -1,0 +1,7 @@
+add_executable(skeleton_tests skeleton_tests.cpp)
+target_link_libraries(skeleton_tests PRIVATE spt_skeleton GTest::gtest GTest::gtest_main)
+gtest_discover_tests(skeleton_tests)
+
+# Not a ctest: prints throughput figures.
+add_executable(skeleton_throughput skeleton_throughput.cpp)
+target_link_libraries(skeleton_throughput PRIVATE spt_skeleton spt_common_headers)
