@@ -28,6 +28,27 @@ int main(int argc, char** argv) {
                 ch.splines.degree.size(), ch.splines.x.size(), spt::resolve_threads(threads));
     spt::RenderOptions opt;
     opt.threads = threads;
+    {
+        // Work figures: samples, disc-rows (spans) and node bbox area summed over nodes.
+        std::size_t samples = 0, spans = 0, area = 0, big = 0;
+        std::vector<spt::SplinePoint> pts;
+        spt::RasterScratch scratch;
+        spt::NodeMask mask;
+        const double t0 = now_ms();
+        for (std::uint32_t n = 1; n < ch.tree.size(); ++n) {
+            pts.clear();
+            spt::sample_node(ch.splines, n, 0.5, pts);
+            samples += pts.size();
+            for (const auto& p : pts) spans += static_cast<std::size_t>(2.0 * (p.r + 0.5) + 1.0);
+            spt::rasterize_node(ch.splines, n, w, h, scratch, mask);
+            const std::size_t a = static_cast<std::size_t>(mask.width) * mask.height;
+            area += a;
+            big += a > 10000;
+        }
+        std::printf("samples %zu, disc rows %zu, sum of node bbox areas %zu (%.1f x image), nodes > 10k px bbox %zu\n",
+                    samples, spans, area, double(area) / (w * h), big);
+        std::printf("rasterize_node over all nodes (1 thread, with mask output): %.1f ms\n", now_ms() - t0);
+    }
 
     std::vector<std::uint16_t> image = spt::render_channel(ch, w, h, opt);  // warm-up
     double best = 1e30, sum = 0;

@@ -75,12 +75,16 @@ inline Channel random_channel(std::uint32_t seed, std::size_t nodes, int w, int 
         if (n == 0) continue;
         const bool large = u01(rng) < large_fraction || n < 4;
         const int nspl = large ? 3 : 1 + static_cast<int>(rng() % 2);
+        // The splines of one node are branches of one skeleton: they start near each other.
+        const float cx = ux(rng), cy = uy(rng);
+        std::uniform_real_distribution<float> near(large ? -60.f : -4.f, large ? 60.f : 4.f);
         for (int s = 0; s < nspl; ++s) {
             const int d = udeg(rng);
+            const float sx = cx + near(rng), sy = cy + near(rng);
             if (large)
-                add_spline(ch.splines, d, random_cps(rng, d, ux(rng), uy(rng), 120.f, 8.f, 40.f));
+                add_spline(ch.splines, d, random_cps(rng, d, sx, sy, 120.f, 8.f, 40.f));
             else
-                add_spline(ch.splines, d, random_cps(rng, d, ux(rng), uy(rng), 3.f, 0.f, 2.5f));
+                add_spline(ch.splines, d, random_cps(rng, d, sx, sy, 3.f, 0.f, 2.5f));
         }
     }
     build_children(t);

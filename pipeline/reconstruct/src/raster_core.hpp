@@ -53,6 +53,33 @@ inline bool row_span(double x, double dy2, double R2, int lo, int hi, int& xl, i
     return true;
 }
 
+inline constexpr int kRowBlock = 64;
+
+// Fast, usually-decisive span: when both chord ends x -/+ h are farther from an integer than
+// every rounding error of h and of the predicate (both ~1e-16 * R2 / h; eps covers them with a
+// wide margin for h >= 0.01), truncation gives the exact covered range. Returns false when
+// undecided (then row_span decides); on true, xl > xr means the clipped span is empty.
+inline bool fast_span(double x, double h, double eps, int lo, int hi, int& xl, int& xr) {
+    if (!(h >= 0.01)) return false;
+    const double tl = x - h, tr = x + h;
+    if (!(tl > -1e9 && tr < 1e9)) return false;
+    const auto il = static_cast<long long>(tl), ir = static_cast<long long>(tr);  // truncation
+    const double fl = static_cast<double>(il), fr = static_cast<double>(ir);
+    const double cl = tl > fl ? fl + 1.0 : fl;  // ceil(tl)
+    const double frr = tr < fr ? fr - 1.0 : fr;  // floor(tr)
+    if (!(cl - tl > eps && tl - (cl - 1.0) > eps && tr - frr > eps && (frr + 1.0) - tr > eps)) return false;
+    const double lc = std::max(cl, static_cast<double>(lo));
+    const double rc = std::min(frr, static_cast<double>(hi));
+    if (lc > rc) {
+        xl = 1;
+        xr = 0;
+        return true;
+    }
+    xl = static_cast<int>(lc);
+    xr = static_cast<int>(rc);
+    return true;
+}
+
 // Union of the sample discs within `clip`. Calls emit(y, x_begin, x_end) for every maximal
 // run of covered pixels, rows in ascending order, runs left to right. Returns false if the
 // discs miss the clip entirely.
@@ -76,7 +103,11 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     const std::size_t bw = static_cast<std::size_t>(bx1 - bx0 + 1);
     const std::size_t stride = bw + 1;
     const std::size_t bh = static_cast<std::size_t>(by1 - by0 + 1);
-    diff.assign(stride * bh, 0);
+    // Rows are zeroed lazily when first touched, and untouched rows are skipped, so the cost
+    // is spans + touched rows * width rather than the whole bbox.
+    if (diff.size() < stride * bh + bh) diff.resize(stride * bh + bh);
+    std::int32_t* touched = diff.data() + stride * bh;
+    std::fill_n(touched, bh, 0);
     bool any = false;
     const SplinePoint* prev = nullptr;
     for (const SplinePoint& s : samples) {
@@ -86,19 +117,41 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         if (!disc_valid(s, R, R2)) continue;
         int yl, yh;
         if (!disc_range(s.y, R, by0, by1, yl, yh)) continue;
-        for (int py = yl; py <= yh; ++py) {
-            const double dy = static_cast<double>(py) - s.y;
-            const double dy2 = dy * dy;
-            int xl, xr;
-            if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
-            std::int32_t* row = diff.data() + static_cast<std::size_t>(py - by0) * stride;
-            ++row[xl - bx0];
-            --row[xr - bx0 + 1];
-            any = true;
+        // Chord half-widths of a block of rows at once (vectorizable), then the spans.
+        const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
+        for (int block = yl; block <= yh; block += kRowBlock) {
+            const int m = std::min(kRowBlock, yh - block + 1);
+            double hs[kRowBlock], dys[kRowBlock];
+            for (int k = 0; k < m; ++k) {
+                const double dy = static_cast<double>(block + k) - s.y;
+                const double dy2 = dy * dy;
+                dys[k] = dy2;
+                hs[k] = std::sqrt(std::max(R2 - dy2, 0.0));
+            }
+            for (int k = 0; k < m; ++k) {
+                const double dy2 = dys[k];
+                if (dy2 > R2) continue;
+                int xl, xr;
+                if (!fast_span(s.x, hs[k], eps, bx0, bx1, xl, xr)) {
+                    if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
+                } else if (xl > xr) {
+                    continue;
+                }
+                const std::size_t j = static_cast<std::size_t>(block + k - by0);
+                std::int32_t* row = diff.data() + j * stride;
+                if (touched[j] == 0) {
+                    touched[j] = 1;
+                    std::fill_n(row, stride, 0);
+                }
+                ++row[xl - bx0];
+                --row[xr - bx0 + 1];
+                any = true;
+            }
         }
     }
     if (!any) return false;
     for (std::size_t j = 0; j < bh; ++j) {
+        if (touched[j] == 0) continue;
         const std::int32_t* row = diff.data() + j * stride;
         std::int32_t sum = 0;
         std::size_t start = 0;

@@ -10,8 +10,9 @@ namespace spt {
 
 namespace {
 
-double dist_xy(const SplinePoint& a, const SplinePoint& b) {
-    return std::hypot(a.x - b.x, a.y - b.y);
+double dist2_xy(const SplinePoint& a, const SplinePoint& b) {
+    const double dx = a.x - b.x, dy = a.y - b.y;
+    return dx * dx + dy * dy;
 }
 
 struct Sampler {
@@ -25,7 +26,7 @@ struct Sampler {
     // Emits the samples strictly after `a` up to and including `b` (t in (ta, tb]).
     void refine(double ta, const SplinePoint& a, double tb, const SplinePoint& b, int depth) {
         if (budget == 0) return;
-        if (depth < 40 && dist_xy(a, b) > spacing) {
+        if (depth < 40 && dist2_xy(a, b) > spacing * spacing) {
             const double tm = 0.5 * (ta + tb);
             const SplinePoint m = evaluate_spline(degree, cx, cy, cr, n, tm);
             refine(ta, a, tm, m, depth + 1);
@@ -56,7 +57,10 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
     }
     // The curve is no longer than its control polygon: start with that many uniform steps.
     double polygon = 0.0;
-    for (int i = 1; i < n; ++i) polygon += std::hypot(double{cx[i]} - cx[i - 1], double{cy[i]} - cy[i - 1]);
+    for (int i = 1; i < n; ++i) {
+        const double dx = double{cx[i]} - cx[i - 1], dy = double{cy[i]} - cy[i - 1];
+        polygon += std::sqrt(dx * dx + dy * dy);
+    }
     double steps = std::ceil(polygon / max_spacing_px);
     if (!std::isfinite(steps) || steps < 1.0) steps = 1.0;
     steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
