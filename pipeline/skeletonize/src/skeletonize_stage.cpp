@@ -30,8 +30,8 @@ void skeletonize_document(Document& doc, const SkeletonizeParams& params, int th
         const std::size_t n = channel.tree.size();
         std::vector<BranchList> per_node(n);
         const int workers = resolve_threads(threads);
-        std::vector<SkeletonScratch> scratch(std::size_t(workers));
-        std::vector<CcMask> masks(std::size_t(workers));
+        std::vector<SkeletonScratch> scratch(static_cast<std::size_t>(workers));
+        std::vector<CcMask> masks(static_cast<std::size_t>(workers));
         // Node 0 (the root, the whole image at the lowest level) is painted as background and
         // needs no skeleton.
         parallel_for(n - 1, workers, [&](int w, std::size_t i) {

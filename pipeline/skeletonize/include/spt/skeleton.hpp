@@ -1,12 +1,13 @@
 // Per-node skeleton of a binary shape: boundary -> arc-length parameterization -> exact Euclidean
 // feature transform -> collapsed-boundary importance and saliency -> thin, filter -> branches.
 //
-// Radius convention: r of a skeleton pixel is the Euclidean distance from its centre to the centre
-// of the nearest BOUNDARY pixel (a shape pixel with a 4-neighbour outside). Because that boundary
-// pixel is itself part of the shape, the rebuilt union of discs uses
-//     (px - x)^2 + (py - y)^2 <= (r + 0.5)^2
-// which covers the nearest boundary pixel and stops half a pixel short of the first outside pixel
-// (the SDMD convention). r = 0 marks pixels on the boundary itself (drawn as one pixel).
+// Radius convention: feature sites are the OUTSIDE pixels 4-adjacent to the shape (the pixels just
+// across each boundary crack; arc length is measured along their chain). With D the squared
+// distance from a skeleton pixel to its nearest site, r = sqrt(D - 0.5) - 0.5, so the rebuilt disc
+//     (px - x)^2 + (py - y)^2 <= (r + 0.5)^2 = D - 0.5
+// holds exactly the lattice points strictly closer than the nearest outside pixel: the maximal
+// inscribed digital disc (never spills outside, and reproduces e.g. a digital disc exactly).
+// "Radius 0" (dropped unless keep_zero_radius) means a boundary pixel, D = 1, r = 0.207.
 //
 // Output order (deterministic): branches starting at graph nodes (end points, junctions, isolated
 // pixels) in raster order of the node (and, per node, in the fixed neighbour order
@@ -23,7 +24,8 @@ namespace spt {
 struct SkeletonParams {
     double saliency = 1.0;          // keep pixels with importance / radius >= saliency (sigma)
     double importance_floor = 2.0;  // ... and importance > this (boundary arc length, pixels)
-    double min_fragment_px = 0;     // drop 8-connected skeleton fragments with fewer pixels (after thinning)
+    double min_fragment_px = 0;     // drop 8-connected skeleton fragments with fewer pixels (after
+                                    // thinning); the fragment holding the deepest pixel is always kept
     bool eight_connected = true;    // shape connectivity (decides diagonal saddles when tracing contours)
     bool keep_zero_radius = false;  // keep skeleton pixels with r == 0 (the reference drops them)
     bool fallback_point = true;     // if nothing survives, emit one 1-point branch at the deepest pixel
