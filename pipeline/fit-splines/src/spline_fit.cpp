@@ -45,54 +45,64 @@ struct CurveView {
 };
 
 struct CurvePoint {
-    double x, y, dx, dy, ddx, ddy;
+    double x, y, r, dx, dy, ddx, ddy;
 };
 
+// Point, radius and first two (x, y) derivatives at t in one Cox-de Boor pass: the triangle's
+// rows for degrees p - 1 and p - 2 on the same span are the bases of the derivative splines.
 CurvePoint eval_xy(const CurveView& c, double t) {
-    std::array<double, kBand> b{};
-    CurvePoint q{0, 0, 0, 0, 0, 0};
-    int f = basis_at(t, c.n, c.p, b.data());
-    for (int k = 0; k <= c.p; ++k) {
-        q.x += b[k] * c.cx[f + k];
-        q.y += b[k] * c.cy[f + k];
-    }
-    if (c.p >= 1) {
-        f = basis_at(t, c.n - 1, c.p - 1, b.data());
-        for (int k = 0; k < c.p; ++k) {
-            q.dx += b[k] * c.d1[2 * (f + k)];
-            q.dy += b[k] * c.d1[2 * (f + k) + 1];
+    const int p = c.p, n = c.n;
+    const int span = clamped_span(t, n, p);
+    const double inv = 1.0 / static_cast<double>(n - p);
+    const auto knot = [&](int i) { return i <= p ? 0.0 : (i >= n ? 1.0 : (i - p) * inv); };
+    std::array<double, kBand> left{}, right{}, N{}, N1{}, N2{};
+    N[0] = 1.0;
+    for (int j = 1; j <= p; ++j) {
+        if (j == p - 1) N2 = N;
+        if (j == p) N1 = N;
+        left[j] = t - knot(span + 1 - j);
+        right[j] = knot(span + j) - t;
+        double saved = 0.0;
+        for (int k = 0; k < j; ++k) {
+            const double denom = right[k + 1] + left[j - k];
+            const double temp = denom != 0.0 ? N[k] / denom : 0.0;
+            N[k] = saved + right[k + 1] * temp;
+            saved = left[j - k] * temp;
         }
+        N[j] = saved;
     }
-    if (c.p >= 2) {
-        f = basis_at(t, c.n - 2, c.p - 2, b.data());
-        for (int k = 0; k + 1 < c.p; ++k) {
-            q.ddx += b[k] * c.d2[2 * (f + k)];
-            q.ddy += b[k] * c.d2[2 * (f + k) + 1];
-        }
+    const int f = span - p;
+    CurvePoint q{0, 0, 0, 0, 0, 0, 0};
+    for (int k = 0; k <= p; ++k) {
+        q.x += N[k] * c.cx[f + k];
+        q.y += N[k] * c.cy[f + k];
+        q.r += N[k] * c.cr[f + k];
+    }
+    for (int k = 0; k < p; ++k) {
+        q.dx += N1[k] * c.d1[2 * (f + k)];
+        q.dy += N1[k] * c.d1[2 * (f + k) + 1];
+    }
+    for (int k = 0; k + 1 < p; ++k) {
+        q.ddx += N2[k] * c.d2[2 * (f + k)];
+        q.ddy += N2[k] * c.d2[2 * (f + k) + 1];
     }
     return q;
 }
 
-double eval_r(const CurveView& c, double t) {
-    std::array<double, kBand> b{};
-    const int f = basis_at(t, c.n, c.p, b.data());
-    double r = 0.0;
-    for (int k = 0; k <= c.p; ++k) r += b[k] * c.cr[f + k];
-    return r;
-}
+struct Projection {
+    double t, d2, r;  // parameter, squared (x, y) distance, curve radius there
+};
 
-// Local projection of (sx, sy) onto the curve by Newton steps on |C(t) - s|^2 from t0.
-// Returns the best parameter seen and its squared distance.
-std::pair<double, double> project(const CurveView& c, double sx, double sy, double t0, int steps) {
-    double t = t0, best_t = t0, best_d2 = std::numeric_limits<double>::infinity();
+// Local projection of (sx, sy) onto the curve by Newton steps on |C(t) - s|^2 from t0; returns
+// the best point seen (so the distance is always that of a real curve point: an upper bound).
+Projection project(const CurveView& c, double sx, double sy, double t0, int steps) {
+    double t = t0;
+    Projection best{t0, std::numeric_limits<double>::infinity(), 0.0};
     for (int it = 0;; ++it) {
         const CurvePoint q = eval_xy(c, t);
         const double ex = q.x - sx, ey = q.y - sy;
         const double d2 = ex * ex + ey * ey;
-        if (d2 < best_d2) {
-            best_d2 = d2;
-            best_t = t;
-        }
+        if (d2 < best.d2) best = {t, d2, q.r};
         if (it == steps || c.p == 0) break;
         const double g = q.dx * ex + q.dy * ey;
         const double speed2 = q.dx * q.dx + q.dy * q.dy;
@@ -100,22 +110,12 @@ std::pair<double, double> project(const CurveView& c, double sx, double sy, doub
         if (!(h > 0.25 * speed2)) h = speed2;  // keep the step a descent step (Gauss-Newton)
         if (!(h > 1e-300)) break;
         const double tn = std::clamp(t - g / h, 0.0, 1.0);
-        if (!std::isfinite(tn)) break;
-        // Converged once the step moves the point by less than 1e-6 px.
-        if (std::abs(tn - t) * std::sqrt(speed2) < 1e-6) {
-            if (tn != t) {
-                const CurvePoint z = eval_xy(c, tn);
-                const double dz = (z.x - sx) * (z.x - sx) + (z.y - sy) * (z.y - sy);
-                if (dz < best_d2) {
-                    best_d2 = dz;
-                    best_t = tn;
-                }
-            }
-            break;
-        }
+        if (!std::isfinite(tn) || tn == t) break;
+        // A step moving the point by under 1e-4 px changes the distance by far less than that.
+        if (std::abs(tn - t) * std::sqrt(speed2) < 1e-4 && it > 0) break;
         t = tn;
     }
-    return {best_t, best_d2};
+    return best;
 }
 
 struct Fitter {
@@ -297,9 +297,10 @@ struct Fitter {
         const std::size_t m = b - a + 1;
         for (std::size_t i = 0; i < m; ++i) {
             ++s.work;
-            const auto [tp, d2] = project(c, s.px[a + i], s.py[a + i], tparam[i], 4);
-            if (record) s.tp[i] = tp;
-            const double er = std::abs(eval_r(c, tp) - s.pr[a + i]);
+            const Projection pj = project(c, s.px[a + i], s.py[a + i], tparam[i], 4);
+            if (record) s.tp[i] = pj.t;
+            const double d2 = pj.d2;
+            const double er = std::abs(pj.r - s.pr[a + i]);
             if (d2 > worst2) {
                 worst2 = d2;
                 st.worst_sample = i;
@@ -492,22 +493,23 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
         for (const Prepared& pr : curves) {
             const int spans = std::max(1, pr.c.n - pr.c.p);
             const int total = spans * samples_per_span;
+            const auto at = [&](double t) { return evaluate_spline(pr.c.p, pr.c.cx, pr.c.cy, pr.c.cr, pr.c.n, t); };
             const auto comb = [&](double t) {
-                const CurvePoint q = eval_xy(pr.c, t);
+                const SplinePoint q = at(t);
                 const double d = std::hypot(q.x - x[i], q.y - y[i]) * itol;
-                return std::max(d, std::abs(eval_r(pr.c, t) - r[i]) * irtol);
+                return std::max(d, std::abs(q.r - r[i]) * irtol);
             };
             double bt = 0.0, bd = std::numeric_limits<double>::infinity();
             double ct = 0.0, cd = std::numeric_limits<double>::infinity();
             for (int k = 0; k <= total; ++k) {
                 const double t = static_cast<double>(k) / total;
-                const CurvePoint q = eval_xy(pr.c, t);
+                const SplinePoint q = at(t);
                 const double d = (q.x - x[i]) * (q.x - x[i]) + (q.y - y[i]) * (q.y - y[i]);
                 if (d < bd) {
                     bd = d;
                     bt = t;
                 }
-                const double e = std::max(std::sqrt(d) * itol, std::abs(eval_r(pr.c, t) - r[i]) * irtol);
+                const double e = std::max(std::sqrt(d) * itol, std::abs(q.r - r[i]) * irtol);
                 if (e < cd) {
                     cd = e;
                     ct = t;
@@ -534,10 +536,13 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
                 }
             }
             best_comb = std::min({best_comb, cd, f1, f2});
-            const auto [tp, d2p] = project(pr.c, x[i], y[i], bt, 8);
+            const Projection pj = project(pr.c, x[i], y[i], bt, 8);
+            // Distances and radii of the oracle come from spt::evaluate_spline, like the renderer.
+            const SplinePoint sp = evaluate_spline(pr.c.p, pr.c.cx, pr.c.cy, pr.c.cr, pr.c.n, pj.t);
+            const double d2p = (sp.x - x[i]) * (sp.x - x[i]) + (sp.y - y[i]) * (sp.y - y[i]);
             if (d2p < best2) {
                 best2 = d2p;
-                best_r = eval_r(pr.c, tp);
+                best_r = sp.r;
             }
         }
         if (!std::isfinite(best2)) continue;
