@@ -16,3 +16,16 @@ if(TARGET splinetree-inspect)
                    ${SPT_GOLDEN_DIR}/v1.0-full.spt ${SPT_GOLDEN_DIR}/v1.0-packed.spt
                    ${SPT_GOLDEN_DIR}/v1.0-minimal.spt ${SPT_GOLDEN_DIR}/v1.3-future-ancillary.spt)
 endif()
+
+# libFuzzer runs of the container reader (tools/fuzz), ~20 s each, only with SPLINETREE_FUZZ.
+if(TARGET fuzz_deserialize)
+  set(work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus_work)
+  file(MAKE_DIRECTORY ${work}/raw ${work}/fixed)
+  foreach(mode raw fixed)
+    add_test(NAME fuzz.deserialize_${mode}
+             COMMAND $<TARGET_FILE:fuzz_deserialize> -max_total_time=20 -rss_limit_mb=2048 -timeout=10
+                     -print_final_stats=1 ${work}/${mode} ${SPT_FUZZ_CORPUS})
+    set_tests_properties(fuzz.deserialize_${mode} PROPERTIES TIMEOUT 120)
+  endforeach()
+  set_tests_properties(fuzz.deserialize_fixed PROPERTIES ENVIRONMENT SPT_FUZZ_FIX_CHECKSUMS=1)
+endif()
