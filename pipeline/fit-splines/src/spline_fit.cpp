@@ -385,12 +385,13 @@ struct Fitter {
             emit(p, s.cx, s.cy, s.cr, cap, m);
             return;
         }
-        // Much longer than the pieces accepted so far in this branch: cut into chunks of about twice
-        // their mean length at once (halving all the way down would cost O(m log m)).
+        // Much longer than the pieces accepted so far in this branch: cut into chunks of about 1.5x
+        // their mean length at once (halving all the way down would cost O(m log m); 1.5x gave
+        // fewer control points than 1x or 2x on wiggly test branches).
         if (accepted_pieces > 0) {
             const std::size_t mean = std::max<std::size_t>(2, accepted_samples / accepted_pieces);
             if (m > 4 * mean) {
-                const std::size_t k = (m + mean) / (2 * mean), segs = m - 1;
+                const std::size_t k = (2 * m + 3 * mean / 2) / (3 * mean), segs = m - 1;
                 std::size_t from = a;
                 for (std::size_t c = 1; c <= k; ++c) {
                     const std::size_t to = a + (segs * c) / k;
