@@ -85,5 +85,35 @@ int main(int argc, char** argv) {
             prev_w = w;
         }
     }
+    // Typical skeleton branches: many short ones (5..300 samples), one scratch reused throughout.
+    {
+        std::vector<Branch> branches;
+        std::size_t total = 0;
+        unsigned seed = 1;
+        for (int i = 0; i < 2000; ++i) {
+            seed = seed * 1664525u + 1013904223u;
+            const std::size_t n = 5 + (seed >> 8) % 296;
+            branches.push_back(make_branch(n, (i & 1) != 0));
+            total += n;
+        }
+        spt::FitScratch scratch;
+        spt::SplineList out;
+        std::size_t reps = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        double el = 0;
+        do {
+            out.clear();
+            scratch.work = 0;
+            for (const Branch& b : branches)
+                spt::fit_branch(b.x.data(), b.y.data(), b.r.data(), b.x.size(), {}, scratch, out);
+            ++reps;
+            el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        } while (el < min_seconds);
+        const double per = el / static_cast<double>(reps);
+        std::printf("2000 short branches (%zu samples): %.1f ms, %.3g samples/s, %zu splines, %zu CPs, "
+                    "%.1f visits/sample\n",
+                    total, per * 1e3, static_cast<double>(total) / per, out.size(), out.x.size(),
+                    static_cast<double>(scratch.work) / static_cast<double>(total));
+    }
     return 0;
 }
