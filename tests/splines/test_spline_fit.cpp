@@ -416,3 +416,33 @@ TEST(SplineFit, FewerPointsThanSamplesAlways) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SplineFit, ExtremeParametersAndValuesStayFinite) {
+    const Samples w = wiggle(150);
+    for (int cap : {0, 1, 2, 3, 40}) {
+        spt::FitParams prm;
+        prm.max_control_points = cap;
+        const auto l = fit(w, prm);
+        SCOPED_TRACE(cap);
+        ASSERT_GE(l.size(), 1u);
+        for (std::size_t sp = 0; sp < l.size(); ++sp) {
+            EXPECT_GT(l.control_points(sp), l.degree[sp]);
+            EXPECT_LE(l.control_points(sp), std::max(cap, 2));
+        }
+        check_within_tolerance(l, w, prm);
+    }
+    Samples huge;
+    for (int i = 0; i < 50; ++i) huge.add(1e20 * std::sin(i * 0.3), 1e20 * i, 1e19);
+    const auto l = fit(huge);
+    ASSERT_GE(l.size(), 1u);
+    for (std::size_t i = 0; i < l.x.size(); ++i)
+        EXPECT_TRUE(std::isfinite(l.x[i]) && std::isfinite(l.y[i]) && std::isfinite(l.r[i]));
+    Samples neg;  // negative radii are clamped to zero
+    for (int i = 0; i < 30; ++i) neg.add(i, 0, -1);
+    const auto n = fit(neg);
+    for (float r : n.r) EXPECT_EQ(r, 0.0f);
+}
+
+}  // namespace

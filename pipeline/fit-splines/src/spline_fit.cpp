@@ -340,7 +340,8 @@ struct Fitter {
             emit(1, s.cx, s.cy, s.cr, 2, m);
             return;
         }
-        const int p = static_cast<int>(std::min<std::size_t>(max_degree, m - 1));
+        // Degree below the sample count and below the control-point cap (a cap of 2 means lines).
+        const int p = static_cast<int>(std::min<std::size_t>(std::min(max_degree, std::max(1, prm.max_control_points - 1)), m - 1));
         const int cap = static_cast<int>(std::min<std::size_t>(
             static_cast<std::size_t>(std::max(prm.max_control_points, p + 1)), m));
         int fail = std::max(2, p);  // largest count known to fail (the line); below p + 1 is invalid

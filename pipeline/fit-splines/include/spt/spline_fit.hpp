@@ -21,7 +21,8 @@ struct FitParams {
     double tolerance_px = 1.45;         // max distance of a sample (x, y) to the curve
     double radius_tolerance_px = 1.0;   // max |r_sample - r(t*)| at the projection t*
     int max_degree = 3;                 // clamped to [1, 3]
-    int max_control_points = 12;        // per spline; more is done by splitting the branch
+    int max_control_points = 12;        // per spline (at least 2; the degree stays below it);
+                                        // longer branches are split
 };
 
 // Splines in structure-of-arrays form: spline s has degree[s] and control points
