@@ -7,4 +7,5 @@ add_library(spt_render STATIC
 target_include_directories(spt_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_render PUBLIC spt_document spt_common_headers)
 # The disc predicate must round identically everywhere (naive and span renderers).
-target_compile_options(spt_render PRIVATE -ffp-contract=off)
+# -fno-math-errno lets sqrt inline and vectorize (results unchanged).
+target_compile_options(spt_render PRIVATE -ffp-contract=off -fno-math-errno)

@@ -1,6 +1,7 @@
 // Benchmark (not a ctest): full render, naive render and one-node region re-render of a
 // synthetic ~30k-node channel over 512x512. Usage: render_throughput [nodes] [threads] [reps]
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -64,10 +65,14 @@ int main(int argc, char** argv) {
     spt::RenderOptions one = opt;
     one.threads = 1;
     double t0 = now_ms();
-    const auto single = spt::render_channel(ch, w, h, one);
-    const double single_ms = now_ms() - t0;
-    std::printf("full render, 1 thread: %.2f ms\n", single_ms);
+    const std::clock_t c0 = std::clock();
+    auto single = spt::render_channel(ch, w, h, one);
+    for (int i = 1; i < reps; ++i) single = spt::render_channel(ch, w, h, one);
+    const double single_cpu = 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / reps;
+    const double single_ms = (now_ms() - t0) / reps;
+    std::printf("full render, 1 thread: %.2f ms wall, %.2f ms CPU (mean of %d)\n", single_ms, single_cpu, reps);
 
+    if (argc > 4) return 0;  // "render_throughput N T R fast": fast renders only (profiling)
     t0 = now_ms();
     const auto naive = spt::naive_render_channel(ch, w, h, opt);
     const double naive_ms = now_ms() - t0;
