@@ -368,3 +368,31 @@ TEST(Overlay, SplinesAndControlPointsByDegree) {
     EXPECT_EQ(rgb[(32 * w + 32) * 3], 0);
     EXPECT_EQ(rgb[(6 * w + 21) * 3 + 1], green.g);
 }
+
+TEST(SampleSpline, InteriorSamplesLieOnTheSpline) {
+    // x(t) is monotone here, so each sample's t can be recovered by bisection on x and its y, r
+    // compared with evaluate_spline.
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u(-5.f, 5.f);
+    for (int d = 1; d <= 3; ++d) {
+        std::vector<float> x, y, r;
+        for (int i = 0; i < 7; ++i) {
+            x.push_back(12.f * static_cast<float>(i));
+            y.push_back(u(rng));
+            r.push_back(3.f + u(rng) * 0.4f);
+        }
+        std::vector<SplinePoint> s;
+        sample_spline(d, x.data(), y.data(), r.data(), 7, 0.5, s);
+        EXPECT_LT(s.size(), 2u * 72u * 2u);  // not grossly oversampled (length >= 72)
+        for (const SplinePoint& p : s) {
+            double lo = 0, hi = 1;
+            for (int it = 0; it < 100; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                (evaluate_spline(d, x.data(), y.data(), r.data(), 7, mid).x < p.x ? lo : hi) = mid;
+            }
+            const SplinePoint e = evaluate_spline(d, x.data(), y.data(), r.data(), 7, 0.5 * (lo + hi));
+            ASSERT_NEAR(e.y, p.y, 1e-6);
+            ASSERT_NEAR(e.r, p.r, 1e-6);
+        }
+    }
+}

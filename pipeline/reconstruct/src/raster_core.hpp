@@ -67,7 +67,8 @@ inline bool fast_span(double x, double h, double eps, int lo, int hi, int& xl, i
     const double fl = static_cast<double>(il), fr = static_cast<double>(ir);
     const double cl = tl > fl ? fl + 1.0 : fl;  // ceil(tl)
     const double frr = tr < fr ? fr - 1.0 : fr;  // floor(tr)
-    if (!(cl - tl > eps && tl - (cl - 1.0) > eps && tr - frr > eps && (frr + 1.0) - tr > eps)) return false;
+    const double margin = std::min(std::min(cl - tl, tl - (cl - 1.0)), std::min(tr - frr, (frr + 1.0) - tr));
+    if (!(margin > eps)) return false;
     const double lc = std::max(cl, static_cast<double>(lo));
     const double rc = std::min(frr, static_cast<double>(hi));
     if (lc > rc) {

@@ -1,5 +1,6 @@
 // Dense spline sampling and conservative node bboxes.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -15,10 +16,66 @@ double dist2_xy(const SplinePoint& a, const SplinePoint& b) {
     return dx * dx + dy * dy;
 }
 
+// The spline as one polynomial per knot span in a local parameter (power basis), built from
+// evaluate_spline at degree+1 points per span (Newton form). Evaluating it costs a Horner
+// step per coordinate instead of a Cox-de Boor recursion.
+struct SpanPolys {
+    int degree = 0, n = 0;
+    std::vector<double> t0, inv;                   // per span
+    std::vector<std::array<double, 12>> coef;      // per span: x, y, r coefficients (4 each)
+
+    void build(int p, const float* cx, const float* cy, const float* cr, int count) {
+        degree = p;
+        n = count;
+        const int spans = count - p;
+        t0.resize(static_cast<std::size_t>(spans));
+        inv.resize(static_cast<std::size_t>(spans));
+        coef.assign(static_cast<std::size_t>(spans), {});
+        for (int k = 0; k < spans; ++k) {
+            const double a = clamped_knot(p + k, count, p), b = clamped_knot(p + k + 1, count, p);
+            t0[k] = a;
+            inv[k] = b > a ? 1.0 / (b - a) : 0.0;
+            double z[4], f[3][4];
+            for (int j = 0; j <= p; ++j) {
+                z[j] = static_cast<double>(j) / p;
+                const SplinePoint q = evaluate_spline(p, cx, cy, cr, count, j == p ? b : a + z[j] * (b - a));
+                f[0][j] = q.x;
+                f[1][j] = q.y;
+                f[2][j] = q.r;
+            }
+            for (int c = 0; c < 3; ++c) {
+                double* d = f[c];
+                for (int j = 1; j <= p; ++j)
+                    for (int i = p; i >= j; --i) d[i] = (d[i] - d[i - 1]) / (z[i] - z[i - j]);
+                double m[4] = {d[p], 0, 0, 0};  // Newton -> monomial, innermost first
+                int deg = 0;
+                for (int i = p - 1; i >= 0; --i) {
+                    // m = m * (tau - z[i]) + d[i]
+                    for (int e = deg + 1; e >= 1; --e) m[e] = m[e - 1] - z[i] * m[e];
+                    m[0] = -z[i] * m[0] + d[i];
+                    ++deg;
+                }
+                for (int e = 0; e <= p; ++e) coef[k][4 * c + e] = m[e];
+            }
+        }
+    }
+
+    SplinePoint eval(double t) const {
+        const int k = clamped_span(t, n, degree) - degree;
+        const double tau = (t - t0[k]) * inv[k];
+        const double* c = coef[k].data();
+        double x = c[degree], y = c[4 + degree], r = c[8 + degree];
+        for (int e = degree - 1; e >= 0; --e) {
+            x = x * tau + c[e];
+            y = y * tau + c[4 + e];
+            r = r * tau + c[8 + e];
+        }
+        return {x, y, r};
+    }
+};
+
 struct Sampler {
-    int degree;
-    const float *cx, *cy, *cr;
-    int n;
+    const SpanPolys& poly;
     double spacing;
     std::vector<SplinePoint>& out;
     std::size_t budget;
@@ -28,7 +85,7 @@ struct Sampler {
         if (budget == 0) return;
         if (depth < 40 && dist2_xy(a, b) > spacing * spacing) {
             const double tm = 0.5 * (ta + tb);
-            const SplinePoint m = evaluate_spline(degree, cx, cy, cr, n, tm);
+            const SplinePoint m = poly.eval(tm);
             refine(ta, a, tm, m, depth + 1);
             refine(tm, m, tb, b, depth + 1);
             return;
@@ -55,23 +112,44 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
         for (int i = 0; i < count; ++i) out.push_back({cx[i], cy[i], cr[i]});
         return;
     }
-    // The curve is no longer than its control polygon: start with that many uniform steps.
-    double polygon = 0.0;
-    for (int i = 1; i < n; ++i) {
-        const double dx = double{cx[i]} - cx[i - 1], dy = double{cy[i]} - cy[i - 1];
-        polygon += std::sqrt(dx * dx + dy * dy);
+    // Arc-length parameterization from a coarse polyline (8 points per knot span), so the
+    // samples come out ~0.9 * spacing apart; bisection then enforces the bound exactly.
+    SpanPolys poly;
+    poly.build(degree, cx, cy, cr, n);
+    const int coarse = 8 * (n - degree) + 1;
+    std::vector<double> ct(static_cast<std::size_t>(coarse)), cl(static_cast<std::size_t>(coarse));
+    SplinePoint q = evaluate_spline(degree, cx, cy, cr, n, 0.0);
+    const SplinePoint first = q;
+    ct[0] = 0.0;
+    cl[0] = 0.0;
+    for (int k = 1; k < coarse; ++k) {
+        ct[k] = k == coarse - 1 ? 1.0 : static_cast<double>(k) / (coarse - 1);
+        const SplinePoint p = k == coarse - 1 ? evaluate_spline(degree, cx, cy, cr, n, 1.0) : poly.eval(ct[k]);
+        cl[k] = cl[k - 1] + std::sqrt(dist2_xy(p, q));
+        q = p;
     }
-    double steps = std::ceil(polygon / max_spacing_px);
+    const double length = cl[coarse - 1];
+    double steps = std::ceil(length / (0.9 * max_spacing_px));
     if (!std::isfinite(steps) || steps < 1.0) steps = 1.0;
     steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
     const auto m = static_cast<std::size_t>(steps);
-    Sampler s{degree, cx, cy, cr, n, max_spacing_px, out, kMaxSamplesPerSpline - 1};
-    SplinePoint prev = evaluate_spline(degree, cx, cy, cr, n, 0.0);
+    Sampler s{poly, max_spacing_px, out, kMaxSamplesPerSpline - 1};
+    SplinePoint prev = first;
     out.push_back(prev);
     double tprev = 0.0;
+    int seg = 0;
     for (std::size_t i = 1; i <= m; ++i) {
-        const double t = i == m ? 1.0 : static_cast<double>(i) / static_cast<double>(m);
-        const SplinePoint p = evaluate_spline(degree, cx, cy, cr, n, t);
+        double t = 1.0;
+        if (i < m) {
+            const double target = length * static_cast<double>(i) / static_cast<double>(m);
+            while (seg + 2 < coarse && cl[seg + 1] < target) ++seg;
+            const double span = cl[seg + 1] - cl[seg];
+            const double f = span > 0.0 ? std::clamp((target - cl[seg]) / span, 0.0, 1.0) : 0.0;
+            t = std::clamp(ct[seg] + f * (ct[seg + 1] - ct[seg]), tprev, 1.0);
+            if (!std::isfinite(t)) t = static_cast<double>(i) / static_cast<double>(m);
+        }
+        // End points exactly as evaluate_spline gives them; interior from the span polynomials.
+        const SplinePoint p = i == m ? evaluate_spline(degree, cx, cy, cr, n, 1.0) : poly.eval(t);
         s.refine(tprev, prev, t, p, 0);
         prev = p;
         tprev = t;

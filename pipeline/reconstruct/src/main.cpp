@@ -1,0 +1,172 @@
+// splinetree-reconstruct IN.spt -o OUT: render a container back to an image; also the linked
+// views (highlighted nodes, spline and control-point overlays, one node's mask).
+#include <chrono>
+#include <iostream>
+#include <sstream>
+
+#include "spt/cli.hpp"
+#include "spt/component_tree.hpp"
+#include "spt/container.hpp"
+#include "spt/image_io.hpp"
+#include "spt/render.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// "3,7,10-12" -> {3, 7, 10, 11, 12}, every id checked against the node count.
+std::vector<std::uint32_t> parse_node_list(const std::string& text, std::size_t node_count) {
+    std::vector<std::uint32_t> nodes;
+    std::stringstream stream(text);
+    std::string item;
+    while (std::getline(stream, item, ',')) {
+        const auto dash = item.find('-');
+        try {
+            const unsigned long first = std::stoul(item.substr(0, dash));
+            const unsigned long last = dash == std::string::npos ? first : std::stoul(item.substr(dash + 1));
+            if (last < first || last >= node_count)
+                spt::fail(spt::kExitUsage, "node list '" + text + "': " + item + " is not within 0.." +
+                                               std::to_string(node_count - 1));
+            for (unsigned long n = first; n <= last; ++n) nodes.push_back(std::uint32_t(n));
+        } catch (const std::logic_error&) {
+            spt::fail(spt::kExitUsage, "node list '" + text + "': '" + item + "' is not a node id or range");
+        }
+    }
+    return nodes;
+}
+
+const spt::Channel& find_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
+    if (name.empty()) return doc.channels.front();
+    for (const auto& c : doc.channels)
+        if (c.name == name) return c;
+    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "'");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string input, output, source = "auto", highlight, overlay, nodes_text, channel_name;
+    long mask_node = -1;
+    bool interpolate = false, raw_channels = false, timing = false;
+    return spt::run_tool(
+        argc, argv, "reconstruct", "Render a spline-tree container to an image (PNG, TIFF, PNM, EXR, ...)",
+        [&](CLI::App& app, spt::CommonOptions&) {
+            app.add_option("input", input, "Container ('-' = stdin)")->required();
+            app.add_option("-o,--output", output, "Output image; the format follows the extension")->required();
+            app.add_option("--source", source, "splines, tree (exact rebuild from a lossless pixel map) or auto")
+                ->check(CLI::IsMember({"auto", "splines", "tree"}))->capture_default_str();
+            app.add_flag("--interpolate", interpolate, "Smooth gradients between consecutive levels (SDMD)");
+            app.add_option("--nodes", nodes_text, "Render only these nodes, e.g. 1,5,10-20 (root is the floor)");
+            app.add_option("--highlight", highlight, "Paint these nodes' shapes in red over the image");
+            app.add_option("--overlay", overlay, "Draw splines or control points (colour = degree)")
+                ->check(CLI::IsMember({"splines", "cps"}));
+            app.add_option("--mask", mask_node, "Write one node's binary shape instead of the image");
+            app.add_option("--channel", channel_name, "Channel for --nodes/--highlight/--overlay/--mask (default: first)");
+            app.add_flag("--raw-channels", raw_channels, "Write the stored planes (e.g. Y Cb Cr) without colour conversion");
+            app.add_flag("--timing", timing, "Print phase timings (decode, render, write; ms) as JSON on stderr");
+        },
+        [&](const spt::CommonOptions& common) {
+            auto start = Clock::now();
+            const spt::Document doc = spt::read_container(input);
+            const double decode_ms = ms_since(start);
+            if (doc.channels.empty()) spt::fail(spt::kExitData, input + ": container has no channels");
+            const int w = int(doc.width), h = int(doc.height);
+            const spt::Channel& selected = find_channel(doc, channel_name, input);
+            const bool all_splines = [&] {
+                for (const auto& c : doc.channels)
+                    if (!c.has_splines) return false;
+                return true;
+            }();
+            if (source == "auto") source = all_splines ? "splines" : "tree";
+            if (source == "splines" && !all_splines)
+                spt::fail(spt::kExitData, input + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
+                                                  "or use --source tree");
+
+            start = Clock::now();
+            spt::PlaneImage planes;
+            planes.width = doc.width;
+            planes.height = doc.height;
+            planes.bit_depth = doc.bit_depth;
+            std::vector<std::uint8_t> subset;
+            if (!nodes_text.empty()) {
+                subset.assign(selected.tree.size(), 0);
+                for (auto n : parse_node_list(nodes_text, selected.tree.size())) subset[n] = 1;
+            }
+            std::vector<std::uint8_t> mask;
+            if (mask_node >= 0) {
+                if (std::size_t(mask_node) >= selected.tree.size())
+                    spt::fail(spt::kExitUsage, input + ": --mask " + std::to_string(mask_node) + " is not a node");
+                if (!selected.has_splines) spt::fail(spt::kExitData, input + ": --mask needs splines");
+                mask = spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h);
+            } else {
+                for (const auto& c : doc.channels) {
+                    planes.names.push_back(c.name);
+                    if (source == "tree") {
+                        if (c.pixel_node.size() != std::size_t(w) * h)
+                            spt::fail(spt::kExitData, input + ": channel " + c.name +
+                                                          " has no pixel map: --source tree needs a lossless container "
+                                                          "(tree output, or encode/pack with --lossless)");
+                        planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node));
+                    } else {
+                        spt::RenderOptions options;
+                        options.threads = common.threads;
+                        options.interpolate = interpolate;
+                        if (&c == &selected) options.node_subset = subset;
+                        planes.planes.push_back(spt::render_channel(c, w, h, options));
+                    }
+                }
+            }
+            const double render_ms = ms_since(start);
+
+            start = Clock::now();
+            if (mask_node >= 0) {
+                std::vector<std::uint16_t> samples(mask.begin(), mask.end());
+                for (auto& s : samples) s = s ? 255 : 0;
+                spt::write_image(output, doc.width, doc.height, 1, 8, samples);
+            } else if (!highlight.empty() || !overlay.empty()) {
+                int channels = 0;
+                const auto samples = spt::planes_to_interleaved(planes, &channels);
+                const int colour_channels = channels >= 3 ? 3 : 1;
+                std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
+                const int shift = doc.bit_depth == 16 ? 8 : 0;
+                for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+                    for (int k = 0; k < 3; ++k)
+                        rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour_channels == 3 ? k : 0)] >> shift);
+                if (!selected.has_splines) spt::fail(spt::kExitData, input + ": overlays need splines");
+                std::vector<std::uint32_t> chosen;
+                if (!highlight.empty()) {
+                    chosen = parse_node_list(highlight, selected.tree.size());
+                    spt::highlight_nodes(selected.splines, chosen, w, h, rgb.data());
+                }
+                if (!overlay.empty()) {
+                    std::vector<std::uint32_t> all;
+                    if (!chosen.empty()) all = chosen;
+                    else if (!subset.empty()) all = parse_node_list(nodes_text, selected.tree.size());
+                    else for (std::uint32_t n = 1; n < selected.tree.size(); ++n) all.push_back(n);
+                    if (overlay == "splines") spt::overlay_splines(selected.splines, all, w, h, rgb.data());
+                    else spt::overlay_control_points(selected.splines, all, w, h, rgb.data());
+                }
+                spt::write_image(output, doc.width, doc.height, 3, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()));
+            } else if (raw_channels) {
+                const int channels = int(planes.planes.size());
+                std::vector<std::uint16_t> samples(std::size_t(w) * h * channels);
+                for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+                    for (int c = 0; c < channels; ++c) samples[p * channels + c] = planes.planes[c][p];
+                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples);
+            } else {
+                int channels = 0;
+                const auto samples = spt::planes_to_interleaved(planes, &channels);
+                double lo = 0, hi = 1;
+                const bool from_float = doc.meta.contains("input") && doc.meta["input"].contains("float_range");
+                if (from_float) {
+                    lo = doc.meta["input"]["float_range"][0].get<double>();
+                    hi = doc.meta["input"]["float_range"][1].get<double>();
+                }
+                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+            }
+            const double write_ms = ms_since(start);
+            if (timing)
+                std::cerr << nlohmann::json{{"decode", decode_ms}, {"render", render_ms}, {"write", write_ms}}.dump() << "\n";
+        });
+}
