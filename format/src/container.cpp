@@ -26,7 +26,8 @@ constexpr std::uint8_t kSignature[8] = {0x89, 'S', 'P', 'T', '\r', '\n', 0x1a, '
 constexpr std::uint32_t kFlagZstd = 1;
 constexpr std::uint32_t kKnownFlags = kFlagZstd;
 constexpr std::uint64_t kKnownFeatures = 0;  // format 1.0 defines no required features
-constexpr int kChunkZstdLevel = 9;
+// zstd level of chunk payloads: fast for intermediate files, stronger for archival (packed) ones.
+constexpr int kChunkZstdLevelWork = 3, kChunkZstdLevelPacked = 9;
 constexpr std::uint64_t kMaxRawLength = std::uint64_t{1} << 32;
 constexpr int kMaxDegree = 3;
 constexpr std::uint8_t kTreeHasPixelMap = 1;
@@ -239,10 +240,10 @@ void check_document_header(const Document& doc, const Reader& r) {
 
 // ---------------------------------------------------------------- chunk writing
 
-void append_compressed_chunk(std::vector<std::uint8_t>& out, const char type[4], const std::vector<std::uint8_t>& raw) {
+void append_compressed_chunk(std::vector<std::uint8_t>& out, const char type[4], const std::vector<std::uint8_t>& raw, int level) {
     if (raw.size() >= 32) {
         std::vector<std::uint8_t> z(ZSTD_compressBound(raw.size()));
-        const std::size_t n = ZSTD_compress(z.data(), z.size(), raw.data(), raw.size(), kChunkZstdLevel);
+        const std::size_t n = ZSTD_compress(z.data(), z.size(), raw.data(), raw.size(), level);
         if (ZSTD_isError(n)) fail(kExitIo, std::string("zstd: ") + ZSTD_getErrorName(n));
         if (n < raw.size()) {
             z.resize(n);
@@ -388,9 +389,10 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
     check.ctx = "serialize: META";
     check_document_header(doc, check);
     std::vector<std::uint8_t> out = make_header(kFormatMajor, kFormatMinor, 0);
+    const int level = doc.packed ? kChunkZstdLevelPacked : kChunkZstdLevelWork;
 
     const std::string meta = container_meta_json(doc).dump();
-    append_compressed_chunk(out, "META", std::vector<std::uint8_t>(meta.begin(), meta.end()));
+    append_compressed_chunk(out, "META", std::vector<std::uint8_t>(meta.begin(), meta.end()), level);
 
     for (std::size_t ci = 0; ci < doc.channels.size(); ++ci) {
         const Channel& ch = doc.channels[ci];
@@ -414,7 +416,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
             w.put_array(t.perimeter);
             w.put_array(t.depth);
             if (pixel_map) w.put_array(ch.pixel_node);
-            append_compressed_chunk(out, "TREE", w.out);
+            append_compressed_chunk(out, "TREE", w.out, level);
         }
         if (!ch.removed.empty()) {
             check.ctx = pre + "ATTR";
@@ -423,7 +425,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
             w.put(static_cast<std::uint32_t>(ci));
             w.put(static_cast<std::uint32_t>(t.size()));
             w.put_array(ch.removed);
-            append_compressed_chunk(out, "ATTR", w.out);
+            append_compressed_chunk(out, "ATTR", w.out, level);
         }
         if (ch.has_skeletons) {
             check.ctx = pre + "SKEL";
@@ -439,7 +441,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
             w.put_array(s.x);
             w.put_array(s.y);
             w.put_array(s.r);
-            append_compressed_chunk(out, "SKEL", w.out);
+            append_compressed_chunk(out, "SKEL", w.out, level);
         }
         if (ch.has_splines) {
             check.ctx = pre + "SPLN";
@@ -472,7 +474,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
                 w.put(static_cast<std::uint64_t>(enc.bytes.size()));
                 w.put_bytes(enc.bytes);
             }
-            append_compressed_chunk(out, "SPLN", w.out);
+            append_compressed_chunk(out, "SPLN", w.out, level);
         }
     }
     if (!doc.edits.empty()) {
@@ -482,7 +484,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
             w.put(static_cast<std::uint64_t>(e.size()));
             w.put_bytes({reinterpret_cast<const std::uint8_t*>(e.data()), e.size()});
         }
-        append_compressed_chunk(out, "EDIT", w.out);
+        append_compressed_chunk(out, "EDIT", w.out, level);
     }
     append_chunk(out, "END ", 0, {}, 0);
     return out;

@@ -1,6 +1,9 @@
 #include <unistd.h>
 
+#include <chrono>
+#include <cstdio>
 #include <cstring>
+#include <random>
 #include <filesystem>
 #include <fstream>
 
@@ -294,6 +297,80 @@ TEST(Files, AtomicWriteReadAndErrors) {
         }
     }
     std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace spt
+
+namespace spt {
+namespace {
+
+// A camera-sized lossless document (512x512, ~34k nodes, pixel map, 60k splines): round trip,
+// sizes and timings.
+TEST(Container, LargeDocumentRoundTripAndThroughput) {
+    Document d;
+    d.width = d.height = 512;
+    d.color_model = "gray";
+    d.lossless = true;
+    Channel ch;
+    ch.name = "gray";
+    const std::uint32_t n = 34092;
+    std::mt19937 gen(42);
+    auto rng = [&] { return static_cast<std::uint32_t>(gen()); };
+    NodeArrays& t = ch.tree;
+    for (std::uint32_t i = 0; i < n; ++i) {
+        const std::uint32_t p = i == 0 ? 0 : (i < 16 ? i - 1 : static_cast<std::uint32_t>(rng() % i));
+        t.parent.push_back(p);
+        t.level.push_back(static_cast<std::uint16_t>(i == 0 ? 0 : std::min(255u, t.level[p] + 1u + rng() % 3)));
+        t.area.push_back(1 + rng() % 5000);
+        const std::uint32_t x0 = rng() % 500, y0 = rng() % 500;
+        t.x0.push_back(i ? x0 : 0);
+        t.y0.push_back(i ? y0 : 0);
+        t.x1.push_back(i ? x0 + 1 + rng() % 12 : 512);
+        t.y1.push_back(i ? y0 + 1 + rng() % 12 : 512);
+        t.perimeter.push_back(4 + rng() % 400);
+        t.depth.push_back(i == 0 ? 0 : t.depth[p] + 1);
+    }
+    build_children(t);
+    ch.pixel_node.resize(512 * 512);
+    for (std::size_t p = 0; p < ch.pixel_node.size(); ++p) ch.pixel_node[p] = static_cast<std::uint32_t>((p / 7 + (p / 512) * 3) % n);
+    ch.has_splines = true;
+    Splines& s = ch.splines;
+    s.node_spline_offset.push_back(0);
+    s.spline_cp_offset.push_back(0);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        const int k = static_cast<int>(rng() % 4);
+        for (int b = 0; b < k; ++b) {
+            const int m = 4 + static_cast<int>(rng() % 5);
+            float x = static_cast<float>(rng() % 4096) / 8, y = static_cast<float>(rng() % 4096) / 8;
+            for (int c = 0; c < m; ++c) {
+                x += static_cast<float>(static_cast<int>(rng() % 33) - 16) / 8;
+                y += static_cast<float>(static_cast<int>(rng() % 33) - 16) / 8;
+                s.x.push_back(x);
+                s.y.push_back(y);
+                s.r.push_back(static_cast<float>(1 + rng() % 160) / 8);
+            }
+            s.degree.push_back(3);
+            s.spline_cp_offset.push_back(static_cast<std::uint32_t>(s.x.size()));
+        }
+        s.node_spline_offset.push_back(static_cast<std::uint32_t>(s.degree.size()));
+    }
+    d.channels.push_back(std::move(ch));
+    for (bool packed : {false, true}) {
+        d.packed = packed;
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto bytes = serialize(d);
+        const auto t1 = std::chrono::steady_clock::now();
+        const Document back = deserialize(bytes, "large");
+        const auto t2 = std::chrono::steady_clock::now();
+        test::expect_same(d, back);
+        const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+        std::printf("[large] packed=%d: %zu nodes, %zu splines, %zu control points -> %zu bytes; serialize %.1f ms, deserialize %.1f ms\n",
+                    packed, back.channels[0].tree.size(), back.channels[0].splines.degree.size(), back.channels[0].splines.x.size(), bytes.size(), ms(t0, t1), ms(t1, t2));
+        for (const auto& c : list_chunks(bytes, "large").chunks)
+            std::printf("[large]   %s stored %llu raw %llu\n", c.type.c_str(), static_cast<unsigned long long>(c.stored_length),
+                        static_cast<unsigned long long>(c.raw_length));
+    }
 }
 
 }  // namespace
