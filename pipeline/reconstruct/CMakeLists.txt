@@ -7,8 +7,8 @@ add_library(spt_render STATIC
 target_include_directories(spt_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_render PUBLIC spt_document spt_common_headers)
 # The disc predicate must round identically everywhere (naive and span renderers).
-# -fno-math-errno lets sqrt inline and vectorize (results unchanged).
-target_compile_options(spt_render PRIVATE -ffp-contract=off -fno-math-errno)
+# -fno-math-errno / -fno-trapping-math let sqrt and selects vectorize (IEEE results unchanged).
+target_compile_options(spt_render PRIVATE -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 
 # Stage: the `reconstruct` tool over the rendering library.
 add_executable(splinetree-reconstruct src/main.cpp)

@@ -3,8 +3,8 @@ add_library(spt_tree STATIC src/component_tree.cpp src/tree_stage.cpp src/cc_mas
 target_include_directories(spt_tree PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_tree PUBLIC spt_document spt_image spt_common_headers)
 
-if(TARGET spt_format)
-  add_executable(splinetree-tree src/main.cpp)
-  target_link_libraries(splinetree-tree PRIVATE spt_tree spt_format spt_image spt_common_headers)
-  install(TARGETS splinetree-tree RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
+
+add_executable(splinetree-tree src/main.cpp)
+target_link_libraries(splinetree-tree PRIVATE spt_tree spt_format spt_image spt_common_headers)
+install(TARGETS splinetree-tree RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+

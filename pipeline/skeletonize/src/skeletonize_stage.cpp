@@ -11,7 +11,8 @@ namespace spt {
 nlohmann::json skeletonize_params_json(const SkeletonizeParams& params) {
     return {{"saliency", params.saliency},
             {"importance_floor", params.importance_floor},
-            {"min_fragment", params.min_fragment}};
+            {"min_fragment", params.min_fragment},
+            {"fill_holes", params.fill_holes}};
 }
 
 void skeletonize_document(Document& doc, const SkeletonizeParams& params, int threads) {
@@ -20,6 +21,8 @@ void skeletonize_document(Document& doc, const SkeletonizeParams& params, int th
     shape_params.saliency = params.saliency;
     shape_params.importance_floor = params.importance_floor;
     shape_params.min_fragment_px = params.min_fragment * std::sqrt(double(pixels));
+    // Thin (1-2 px) structures are all boundary: without their r ~ 0 pixels they would vanish.
+    shape_params.keep_zero_radius = true;
 
     for (Channel& channel : doc.channels) {
         if (channel.tree.size() == 0 || channel.pixel_node.size() != pixels)
@@ -32,12 +35,15 @@ void skeletonize_document(Document& doc, const SkeletonizeParams& params, int th
         const int workers = resolve_threads(threads);
         std::vector<SkeletonScratch> scratch(static_cast<std::size_t>(workers));
         std::vector<CcMask> masks(static_cast<std::size_t>(workers));
+        std::vector<std::vector<std::int32_t>> hole_scratch(static_cast<std::size_t>(workers));
+        const std::size_t max_hole = std::size_t(params.fill_holes * double(pixels));
         // Node 0 (the root, the whole image at the lowest level) is painted as background and
         // needs no skeleton.
         parallel_for(n - 1, workers, [&](int w, std::size_t i) {
             const std::uint32_t node = std::uint32_t(i + 1);
             CcMask& mask = masks[std::size_t(w)];
             extract_cc_mask(channel.tree, index, doc.width, node, 1, mask);
+            fill_small_holes(mask, max_hole, channel.connectivity, hole_scratch[std::size_t(w)]);
             const ShapeView view{mask.inside.data(), mask.width, mask.height, mask.origin_x, mask.origin_y};
             skeletonize_shape(view, shape_params, scratch[std::size_t(w)], per_node[node]);
         });

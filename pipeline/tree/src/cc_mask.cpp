@@ -45,4 +45,42 @@ void extract_cc_mask(const NodeArrays& tree, const SubtreeIndex& index, std::uin
     }
 }
 
+void fill_small_holes(CcMask& mask, std::size_t max_hole_area, int shape_connectivity,
+                      std::vector<std::int32_t>& scratch) {
+    if (max_hole_area == 0) return;
+    const int w = mask.width, h = mask.height;
+    std::uint8_t* m = mask.inside.data();
+    // 2 marks background already visited. Every background component is flooded once; the
+    // pixels of the current one sit in `scratch` so that a small hole can be filled in place.
+    constexpr std::uint8_t kVisited = 2;
+    const bool eight = shape_connectivity == 4;  // the background's connectivity is the dual
+    for (int start = 0; start < w * h; ++start) {
+        if (m[start] != 0) continue;
+        scratch.clear();
+        scratch.push_back(start);
+        m[start] = kVisited;
+        bool touches_border = false;
+        for (std::size_t head = 0; head < scratch.size(); ++head) {
+            const int p = scratch[head];
+            const int x = p % w, y = p / w;
+            if (x == 0 || y == 0 || x == w - 1 || y == h - 1) touches_border = true;
+            for (int dy = -1; dy <= 1; ++dy) {
+                for (int dx = -1; dx <= 1; ++dx) {
+                    if ((dx == 0 && dy == 0) || (!eight && dx != 0 && dy != 0)) continue;
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const int q = qy * w + qx;
+                    if (m[q] == 0) {
+                        m[q] = kVisited;
+                        scratch.push_back(q);
+                    }
+                }
+            }
+        }
+        const bool fill = !touches_border && scratch.size() < max_hole_area;
+        for (const int p : scratch) m[p] = fill ? 1 : kVisited;
+    }
+    for (int p = 0; p < w * h; ++p) m[p] = m[p] == 1;
+}
+
 }  // namespace spt

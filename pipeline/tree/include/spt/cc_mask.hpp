@@ -30,4 +30,11 @@ struct CcMask {
 void extract_cc_mask(const NodeArrays& tree, const SubtreeIndex& index, std::uint32_t image_width,
                      std::uint32_t node, int margin, CcMask& out);
 
+// Fills the holes of the mask (background components not connected to the crop border) with
+// fewer than `max_hole_area` pixels: the small-hole filling applied to every CC before
+// skeletonization, so that specks inside a shape do not turn its medial axis into a network
+// of loops. Background connectivity is the dual of the shape's (4 for an 8-connected shape).
+void fill_small_holes(CcMask& mask, std::size_t max_hole_area, int shape_connectivity,
+                      std::vector<std::int32_t>& scratch);
+
 }  // namespace spt

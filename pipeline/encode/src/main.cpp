@@ -1,0 +1,50 @@
+// splinetree-encode IMAGE -o OUT.spt: the whole one-time encode in one process.
+#include <iostream>
+
+#include "spt/cli.hpp"
+#include "spt/container.hpp"
+#include "spt/encode_stage.hpp"
+#include "spt/fit_options.hpp"
+#include "spt/pack_options.hpp"
+#include "spt/skeletonize_options.hpp"
+
+int main(int argc, char** argv) {
+    std::string input, output;
+    bool timing = false;
+    spt::EncodeParams params;
+    try {
+        params = spt::encode_preset(spt::preset_from_argv(argc, argv));
+    } catch (const spt::Error& e) {
+        std::cerr << "splinetree-encode: " << e.what() << "\n";
+        return e.exit_code;
+    }
+    return spt::run_tool(
+        argc, argv, "encode", "Encode an image: tree, skeletonize, fit-splines and pack in one process",
+        [&](CLI::App& app, spt::CommonOptions&) {
+            app.add_option("image", input, "Input image (any format OpenImageIO reads)")->required();
+            app.add_option("-o,--output", output, "Archival container ('-' = stdout)")->required();
+            app.add_option("--preset", params.preset, "paper (the paper's tool) or compact (SDMD-like, L=10)")
+                ->check(CLI::IsMember({"paper", "compact"}))->capture_default_str();
+            app.add_flag("--timing", timing, "Print phase timings (ms) as JSON on stderr");
+            spt::add_tree_options(app, params.tree);
+            spt::add_skeletonize_options(app, params.skeletonize);
+            spt::add_fit_options(app, params.fit);
+            spt::add_pack_options(app, params.pack, false);
+        },
+        [&](const spt::CommonOptions& common) {
+            spt::EncodeTimings t;
+            const spt::Document doc = spt::encode_image(input, params, common.threads, &t);
+            spt::write_container(doc, output);
+            if (timing)
+                std::cerr << nlohmann::json{{"read", t.read_ms}, {"tree", t.tree_ms}, {"skeletonize", t.skeletonize_ms},
+                                            {"fit", t.fit_ms}, {"pack", t.pack_ms}}.dump()
+                          << "\n";
+            if (!common.quiet) {
+                std::cerr << "splinetree-encode: " << input << ":";
+                for (const auto& c : doc.channels)
+                    std::cerr << " " << c.name << " " << c.tree.size() << " nodes, " << c.splines.degree.size()
+                              << " splines, " << c.splines.x.size() << " control points;";
+                std::cerr << "\n";
+            }
+        });
+}

@@ -1,0 +1,36 @@
+// Command-line options of the tree stage, shared by `tree`, `encode` and `make`.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "spt/image_io.hpp"
+#include "spt/tree_stage.hpp"
+
+namespace spt {
+
+struct TreeCli {
+    TreeParams params;
+    ImageReadOptions read;
+    std::string kind = "max";
+    void resolve() { params.kind = kind == "max" ? TreeKind::Max : TreeKind::Min; }
+};
+
+inline void add_tree_options(CLI::App& app, TreeCli& cli) {
+    cli.kind = cli.params.kind == TreeKind::Max ? "max" : "min";
+    app.add_option("--tree", cli.kind, "max (upper level sets) or min (lower level sets)")
+        ->check(CLI::IsMember({"max", "min"}))->capture_default_str();
+    app.add_option("--connectivity", cli.params.connectivity, "Pixel connectivity, 4 or 8")
+        ->check(CLI::IsMember({4, 8}))->capture_default_str();
+    app.add_option("--min-area", cli.params.min_area,
+                   "Nodes smaller than this fraction of the image area merge into their parent")
+        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+    app.add_option("--layers", cli.params.layers, "Keep L levels chosen from the cumulative histogram (0 = all)")
+        ->check(CLI::NonNegativeNumber)->capture_default_str();
+    app.add_option("--interval", cli.params.interval, "Just-distinguishable interval d of the layer selection")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_flag("--lossless", cli.params.lossless, "Keep the pixel-to-node map (exact rebuild from the tree)");
+    app.add_flag("--gray", cli.read.to_gray, "Use only the luma of a colour image");
+    app.add_option("--max-pixels", cli.read.max_pixels, "Refuse images with more pixels than this")->capture_default_str();
+}
+
+}  // namespace spt
