@@ -28,10 +28,12 @@ inline double clampd(double v, double lo, double hi) { return std::min(std::max(
 // Inclusive integer range [lo, hi] of a disc along one axis (with one pixel of slack that the
 // exact predicate trims), intersected with [clip_lo, clip_hi]; false if empty.
 inline bool disc_range(double c, double R, int clip_lo, int clip_hi, int& lo, int& hi) {
-    const double a = clampd(std::floor(c - R) - 1.0, clip_lo, clip_hi + 1.0);
-    const double b = clampd(std::ceil(c + R) + 1.0, clip_lo - 1.0, clip_hi);
-    lo = static_cast<int>(a);
-    hi = static_cast<int>(b);
+    // Truncation after clamping (no floor/ceil): truncation is within 1 of floor/ceil, and
+    // the 2 pixels of slack keep the range conservative.
+    const double vl = clampd(c - R, clip_lo - 4.0, clip_hi + 4.0);
+    const double vh = clampd(c + R, clip_lo - 4.0, clip_hi + 4.0);
+    lo = std::max(static_cast<int>(vl) - 2, clip_lo);
+    hi = std::min(static_cast<int>(vh) + 2, clip_hi);
     return lo <= hi;
 }
 

@@ -30,7 +30,7 @@ struct SpanPolys {
         const int spans = count - p;
         t0.resize(static_cast<std::size_t>(spans));
         inv.resize(static_cast<std::size_t>(spans));
-        coef.assign(static_cast<std::size_t>(spans), {});
+        coef.resize(static_cast<std::size_t>(spans));
         for (int k = 0; k < spans; ++k) {
             const double a = clamped_knot(p + k, count, p), b = clamped_knot(p + k + 1, count, p);
             t0[k] = a;
@@ -114,10 +114,13 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
     }
     // Arc-length parameterization from a coarse polyline (8 points per knot span), so the
     // samples come out ~0.9 * spacing apart; bisection then enforces the bound exactly.
-    SpanPolys poly;
+    // Per-thread scratch (no allocation per spline); contents never outlive this call.
+    thread_local SpanPolys poly;
+    thread_local std::vector<double> ct, cl;
     poly.build(degree, cx, cy, cr, n);
     const int coarse = 8 * (n - degree) + 1;
-    std::vector<double> ct(static_cast<std::size_t>(coarse)), cl(static_cast<std::size_t>(coarse));
+    ct.resize(static_cast<std::size_t>(coarse));
+    cl.resize(static_cast<std::size_t>(coarse));
     SplinePoint q = evaluate_spline(degree, cx, cy, cr, n, 0.0);
     const SplinePoint first = q;
     ct[0] = 0.0;
