@@ -9,3 +9,8 @@ target_link_libraries(spt_render PUBLIC spt_document spt_common_headers)
 # The disc predicate must round identically everywhere (naive and span renderers).
 # -fno-math-errno / -fno-trapping-math let sqrt and selects vectorize (IEEE results unchanged).
 target_compile_options(spt_render PRIVATE -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
+
+# Stage: the `reconstruct` tool over the rendering library.
+add_executable(splinetree-reconstruct src/main.cpp)
+target_link_libraries(splinetree-reconstruct PRIVATE spt_render spt_tree spt_format spt_image spt_common_headers)
+install(TARGETS splinetree-reconstruct RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
