@@ -224,6 +224,33 @@ TEST(CcMask, EqualsTheDescendantsOfTheNode) {
     }
 }
 
+TEST(LayerSelection, QuantizedTreeIsTheTreeOfTheQuantizedImage) {
+    const Img img = random_image(60, 45, 256, 13);
+    for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        auto tree = build(img, kind, 8);
+        // Each set holds the root's level (the minimum for a max-tree, the maximum for a min-tree).
+        const std::vector<std::uint16_t> sel = kind == TreeKind::Max ? std::vector<std::uint16_t>{0, 40, 41, 100, 180}
+                                                                      : std::vector<std::uint16_t>{40, 41, 100, 180, 255};
+        spt::quantize_tree_levels(tree, sel, kind);
+        // Quantize the image directly and rebuild.
+        Img q = img;
+        for (auto& v : q.v) {
+            if (kind == TreeKind::Max) {
+                std::uint16_t best = sel.front();
+                for (auto s : sel) if (s <= v) best = s;
+                v = best;
+            } else {
+                std::uint16_t best = sel.back();
+                for (auto it = sel.rbegin(); it != sel.rend(); ++it) if (*it >= v) best = *it;
+                v = best;
+            }
+        }
+        EXPECT_EQ(spt::levels_from_pixel_map(tree.nodes, tree.pixel_node), q.v);
+        const auto rebuilt = build(q, kind, 8);
+        EXPECT_EQ(rebuilt.nodes.size(), tree.nodes.size());
+    }
+}
+
 TEST(LayerSelection, SelectsExactlyLPlusRootOnARamp) {
     Img img{256, 4, std::vector<std::uint16_t>(1024)};
     for (std::uint32_t p = 0; p < img.v.size(); ++p) img.v[p] = std::uint16_t(p % 256);

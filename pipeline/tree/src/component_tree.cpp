@@ -312,6 +312,33 @@ std::vector<std::uint16_t> select_layers(const std::uint16_t* levels, std::size_
     return result;
 }
 
+void quantize_tree_levels(ComponentTree& tree, const std::vector<std::uint16_t>& selected, TreeKind kind) {
+    NodeArrays& t = tree.nodes;
+    const std::size_t n = t.size();
+    if (n == 0 || selected.empty()) return;
+    // For a max-tree, map[l] = largest selected level <= l; for a min-tree the smallest >= l.
+    std::vector<std::uint16_t> map(65536);
+    std::vector<std::uint8_t> is_selected(65536, 0);
+    for (auto l : selected) is_selected[l] = 1;
+    if (kind == TreeKind::Max) {
+        std::uint16_t current = selected.front();
+        for (std::size_t l = 0; l < map.size(); ++l) {
+            if (is_selected[l]) current = std::uint16_t(l);
+            map[l] = current;
+        }
+    } else {
+        std::uint16_t current = selected.back();
+        for (std::size_t l = map.size(); l-- > 0;) {
+            if (is_selected[l]) current = std::uint16_t(l);
+            map[l] = current;
+        }
+    }
+    std::vector<std::uint8_t> keep(n, 1);
+    for (std::size_t i = 0; i < n; ++i) t.level[i] = map[t.level[i]];
+    for (std::size_t i = 1; i < n; ++i) keep[i] = t.level[i] != t.level[t.parent[i]];
+    simplify_tree(tree, keep);
+}
+
 std::vector<std::uint16_t> levels_from_pixel_map(const NodeArrays& nodes, const std::vector<std::uint32_t>& pixel_node) {
     std::vector<std::uint16_t> out(pixel_node.size());
     for (std::size_t p = 0; p < out.size(); ++p) out[p] = nodes.level[pixel_node[p]];

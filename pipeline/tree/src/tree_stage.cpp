@@ -33,20 +33,17 @@ Document build_tree_document(const PlaneImage& image, const TreeParams& params, 
                                                   params.connectivity);
         const std::size_t n = tree.nodes.size();
         std::vector<std::uint8_t> keep(n, 1);
-        bool simplify = false;
+        bool simplify = false;  // the area filter
         if (params.min_area > 0) {
             const double threshold = params.min_area * double(pixels);
             for (std::size_t i = 1; i < n; ++i)
                 if (double(tree.nodes.area[i]) < threshold) keep[i] = 0, simplify = true;
         }
+        if (simplify) simplify_tree(tree, keep);
         if (params.layers > 0) {
             layer_levels[c] = select_layers(levels, pixels, image.bit_depth, params.kind, params.layers, params.interval);
-            std::vector<std::uint8_t> level_kept(65536, 0);
-            for (auto l : layer_levels[c]) level_kept[l] = 1;
-            for (std::size_t i = 1; i < n; ++i)
-                if (!level_kept[tree.nodes.level[i]]) keep[i] = 0, simplify = true;
+            quantize_tree_levels(tree, layer_levels[c], params.kind);
         }
-        if (simplify) simplify_tree(tree, keep);
         Channel& channel = doc.channels[c];
         channel.name = image.names[c];
         channel.kind = params.kind;

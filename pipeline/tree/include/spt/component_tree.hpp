@@ -34,6 +34,13 @@ std::vector<std::uint16_t> select_layers(const std::uint16_t* levels, std::size_
 // ancestor, their children re-attach to it. Kept nodes keep their area, bbox and perimeter.
 void simplify_tree(ComponentTree& tree, const std::vector<std::uint8_t>& keep);
 
+// Quantizes the tree to the selected levels (which must hold the root's level): every node's
+// level becomes the nearest selected level towards the root (the largest selected level <= its
+// own for a max-tree, the smallest >= for a min-tree) and nodes that end up at their parent's
+// level merge into it. The result is exactly the tree of the image quantized the same way
+// (a connected operator: each selected threshold set is unchanged).
+void quantize_tree_levels(ComponentTree& tree, const std::vector<std::uint16_t>& selected, TreeKind kind);
+
 // Per-node attributes derived from the stored ones.
 inline double circularity(const NodeArrays& t, std::size_t n) {
     const double p = double(t.perimeter[n]);
