@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "spt/errors.hpp"
@@ -394,5 +395,22 @@ TEST(SampleSpline, InteriorSamplesLieOnTheSpline) {
             ASSERT_NEAR(e.y, p.y, 1e-6);
             ASSERT_NEAR(e.r, p.r, 1e-6);
         }
+    }
+}
+
+TEST(Rasterize, HostileValuesAreSafe) {
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    Splines sp;
+    begin_node(sp);
+    add_spline(sp, 2, {{nan, 3, 1}, {4, 4, 2}, {5, 5, 1}});
+    begin_node(sp);
+    add_spline(sp, 1, {{-1e30f, 5, 3}, {1e30f, 5, 3}});
+    begin_node(sp);
+    add_spline(sp, 0, {{10, 10, 1e20f}, {inf, 1, 1}, {5, 5, -inf}});
+    begin_node(sp);
+    add_spline(sp, 3, {{3e9f, -3e9f, 2}, {8, 8, 4}, {9, 9, 1}, {-2e9f, 4e9f, 1}});
+    for (std::uint32_t n = 0; n < 4; ++n) {
+        expect_matches_naive(sp, n, 24, 20);
+        (void)node_bbox(sp, n, 24, 20);
     }
 }
