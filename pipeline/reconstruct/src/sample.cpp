@@ -31,6 +31,7 @@ struct SpanPolys {
         t0.resize(static_cast<std::size_t>(spans));
         inv.resize(static_cast<std::size_t>(spans));
         coef.resize(static_cast<std::size_t>(spans));
+        SplinePoint last{0, 0, 0};
         for (int k = 0; k < spans; ++k) {
             const double a = clamped_knot(p + k, count, p), b = clamped_knot(p + k + 1, count, p);
             t0[k] = a;
@@ -38,7 +39,10 @@ struct SpanPolys {
             double z[4], f[3][4];
             for (int j = 0; j <= p; ++j) {
                 z[j] = static_cast<double>(j) / p;
-                const SplinePoint q = evaluate_spline(p, cx, cy, cr, count, j == p ? b : a + z[j] * (b - a));
+                // A span starts where the previous one ended: same t, same point.
+                const SplinePoint q = (j == 0 && k > 0) ? last
+                                                        : evaluate_spline(p, cx, cy, cr, count, j == p ? b : a + z[j] * (b - a));
+                if (j == p) last = q;
                 f[0][j] = q.x;
                 f[1][j] = q.y;
                 f[2][j] = q.r;
