@@ -1,5 +1,6 @@
 #include "spt/image_io.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -30,6 +31,29 @@ void require_input_file(const std::string& path) {
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
 }
 
+// Some codec libraries under OIIO (libpng) print their own messages on stderr before OIIO
+// reports the same error; the tools promise one line per error, so fd 2 points at /dev/null
+// while a file is decoded (OIIO's error text is still returned).
+class QuietStderr {
+public:
+    QuietStderr() : saved_(::dup(2)) {
+        const int null = ::open("/dev/null", O_WRONLY);
+        if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+        if (null >= 0) ::close(null);
+    }
+    ~QuietStderr() {
+        if (saved_ >= 0) {
+            ::dup2(saved_, 2);
+            ::close(saved_);
+        }
+    }
+    QuietStderr(const QuietStderr&) = delete;
+    QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+    int saved_;
+};
+
 int clamp_round(double v, int max_value) {
     return static_cast<int>(std::clamp(std::lround(v), 0L, static_cast<long>(max_value)));
 }
@@ -53,7 +77,11 @@ void ycbcr_to_rgb(int y, int cb, int cr, int max_value, std::uint16_t& r, std::u
 
 PlaneImage read_image(const std::string& path, const ImageReadOptions& options) {
     require_input_file(path);
-    auto input = OIIO::ImageInput::open(path);
+    // Keep alpha unassociated, as stored: OIIO would otherwise premultiply colour by alpha.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    const QuietStderr quiet;
+    auto input = OIIO::ImageInput::open(path, &config);
     if (!input) fail(kExitData, path + ": not a readable image: " + one_line(OIIO::geterror()));
     const OIIO::ImageSpec& spec = input->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1)
@@ -189,6 +217,7 @@ void write_image(const std::string& path, std::uint32_t width, std::uint32_t hei
     OIIO::ImageSpec spec(int(width), int(height), channels, type);
     if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
     if (channels == 2) spec.channelnames = {"Y", "A"};
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // samples are straight (not premultiplied)
     if (!output->open(temp.string(), spec)) fail(kExitCantCreate, path + ": cannot create: " + one_line(output->geterror()));
     bool ok;
     if (is_float_format) {

@@ -1,0 +1,222 @@
+"""End-to-end tests of the stage executables (run by ctest; SPLINETREE_BIN = build/bin)."""
+import json
+import os
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+from skimage import data, io, measure
+
+BIN = os.environ.get("SPLINETREE_BIN", "build/bin")
+DATA = "/usr/lib/python3/dist-packages/skimage/data"
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def st(*args, check=True, stdin=None):
+    """Runs `splinetree ARGS` and returns the CompletedProcess."""
+    result = subprocess.run([os.path.join(BIN, "splinetree"), *map(str, args)], capture_output=True, input=stdin)
+    if check and result.returncode != 0:
+        raise AssertionError(f"splinetree {' '.join(map(str, args))} failed ({result.returncode}): {result.stderr.decode()}")
+    return result
+
+
+def ycbcr(rgb, max_value):
+    """Full-range JPEG YCbCr, rounded half away from zero, clamped (our documented rule)."""
+    r, g, b = (rgb[..., k].astype(np.float64) for k in range(3))
+    half = (max_value + 1) / 2.0
+    planes = [0.299 * r + 0.587 * g + 0.114 * b,
+              half - 0.168736 * r - 0.331264 * g + 0.5 * b,
+              half + 0.5 * r - 0.418688 * g - 0.081312 * b]
+    return [np.clip(np.floor(p + 0.5), 0, max_value).astype(np.int64) for p in planes]
+
+
+class Workdir(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+
+class LosslessRoundTrip(Workdir):
+    """tree --lossless, then reconstruct --source tree: the stored planes are the input's exactly."""
+
+    def roundtrip(self, image, expected_planes, extra=()):
+        src = self.path("in.png")
+        io.imsave(src, image, check_contrast=False)
+        for kind in ("max", "min"):
+            st("tree", src, "-o", self.path("t.spt"), "--lossless", "--tree", kind, "-q", *extra)
+            st("reconstruct", self.path("t.spt"), "--source", "tree", "--raw-channels", "-o", self.path("raw.png"))
+            raw = io.imread(self.path("raw.png"))
+            raw = raw[..., None] if raw.ndim == 2 else raw
+            self.assertEqual(raw.shape[2], len(expected_planes))
+            for k, plane in enumerate(expected_planes):
+                np.testing.assert_array_equal(raw[..., k].astype(np.int64), plane, err_msg=f"plane {k}, {kind}-tree")
+        return src
+
+    def test_gray_8bit_rebuilds_the_input_byte_for_byte(self):
+        cam = data.camera()
+        src = self.roundtrip(cam, [cam.astype(np.int64)])
+        st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("out.png"))
+        np.testing.assert_array_equal(io.imread(self.path("out.png")), cam)
+        self.assertTrue(os.path.exists(src))
+
+    def test_gray_16bit(self):
+        cam16 = data.camera().astype(np.uint16) * 257 + (np.arange(512 * 512).reshape(512, 512) % 13).astype(np.uint16)
+        self.roundtrip(cam16, [cam16.astype(np.int64)])
+        st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("out.png"))
+        out = io.imread(self.path("out.png"))
+        self.assertEqual(out.dtype, np.uint16)
+        np.testing.assert_array_equal(out, cam16)
+
+    def test_rgb_is_three_ycbcr_trees(self):
+        rgb = data.astronaut()[::2, ::2]
+        self.roundtrip(rgb, ycbcr(rgb, 255))
+        result = json.loads(st("inspect", self.path("t.spt"), "--json").stdout)
+        self.assertEqual([c["name"] for c in result["channels"]], ["Y", "Cb", "Cr"])
+
+    def test_rgba_keeps_alpha_as_its_own_channel(self):
+        rgb = data.astronaut()[::4, ::4]
+        yy, xx = np.mgrid[0:rgb.shape[0], 0:rgb.shape[1]]
+        alpha = ((xx * 3 + yy) % 256).astype(np.uint8)
+        rgba = np.dstack([rgb, alpha])
+        self.roundtrip(rgba, ycbcr(rgb, 255) + [alpha.astype(np.int64)])
+        st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("out.png"))
+        out = io.imread(self.path("out.png"))
+        self.assertEqual(out.shape[2], 4)
+        np.testing.assert_array_equal(out[..., 3], alpha)
+        # YCbCr -> RGB back: within the rounding of the two transforms.
+        self.assertLessEqual(np.abs(out[..., :3].astype(int) - rgb.astype(int)).max(), 2)
+
+
+class BadInput(Workdir):
+    """One-line errors naming the file, sysexits codes, and nothing left at the output path."""
+
+    def expect_failure(self, args, code, needle):
+        out = self.path("out.spt")
+        result = st(*args, "-o", out, check=False)
+        message = result.stderr.decode()
+        self.assertEqual(result.returncode, code, message)
+        self.assertEqual(message.count("\n"), 1, f"not one line: {message!r}")
+        self.assertIn(needle, message)
+        self.assertEqual(os.listdir(self.dir) if not os.path.exists(out) else ["out.spt"],
+                         [f for f in os.listdir(self.dir) if not f.startswith(".")])
+        self.assertFalse(os.path.exists(out), "output left behind")
+        self.assertFalse(any(f.startswith(".") for f in os.listdir(self.dir)), "temporary file left behind")
+
+    def test_missing_file(self):
+        self.expect_failure(["tree", self.path("nope.png")], 66, "nope.png")
+
+    def test_empty_file(self):
+        open(self.path("empty.png"), "wb").close()
+        self.expect_failure(["tree", self.path("empty.png")], 65, "empty.png")
+
+    def test_truncated_png(self):
+        io.imsave(self.path("full.png"), data.camera(), check_contrast=False)
+        blob = open(self.path("full.png"), "rb").read()
+        with open(self.path("cut.png"), "wb") as f:
+            f.write(blob[: len(blob) // 2])
+        os.remove(self.path("full.png"))
+        self.expect_failure(["tree", self.path("cut.png")], 65, "cut.png")
+
+    def test_not_an_image(self):
+        with open(self.path("notes.png"), "w") as f:
+            f.write("this is not an image\n" * 20)
+        self.expect_failure(["tree", self.path("notes.png")], 65, "notes.png")
+
+    def test_huge_header_is_refused_before_allocating(self):
+        with open(self.path("huge.pgm"), "wb") as f:
+            f.write(b"P5\n100000 100000\n255\n" + b"\0" * 64)
+        self.expect_failure(["tree", self.path("huge.pgm")], 65, "max-pixels")
+
+    def test_corrupt_container_to_every_stage(self):
+        io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
+        st("tree", self.path("small.png"), "-o", self.path("t.spt"), "-q")
+        blob = bytearray(open(self.path("t.spt"), "rb").read())
+        blob[len(blob) // 2] ^= 0x55
+        with open(self.path("bad.spt"), "wb") as f:
+            f.write(blob)
+        os.remove(self.path("small.png"))
+        os.remove(self.path("t.spt"))
+        for stage in ("skeletonize", "fit-splines", "pack", "reconstruct"):
+            self.expect_failure([stage, self.path("bad.spt")], 65, "bad.spt")
+
+    def test_stages_out_of_order_say_what_to_run_first(self):
+        io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
+        st("tree", self.path("small.png"), "-o", self.path("t.spt"), "-q")
+        st("encode", self.path("small.png"), "-o", self.path("e.spt"), "-q")
+        os.remove(self.path("small.png"))
+        keep = {"t.spt", "e.spt"}
+        for stage, container, needle in (("fit-splines", "t.spt", "skeletonize"),
+                                         ("pack", "t.spt", "fit-splines"),
+                                         ("skeletonize", "e.spt", "splinetree tree")):
+            out = self.path("out.spt")
+            result = st(stage, self.path(container), "-o", out, check=False)
+            self.assertEqual(result.returncode, 65, result.stderr)
+            self.assertIn(needle, result.stderr.decode())
+            self.assertEqual(set(os.listdir(self.dir)), keep)
+
+
+class Determinism(Workdir):
+    def test_thread_count_does_not_change_the_bytes(self):
+        src = os.path.join(DATA, "coins.png")
+        for threads in (1, 2):
+            st("encode", src, "-o", self.path(f"e{threads}.spt"), "-j", threads, "-q")
+        one, two = (open(self.path(f"e{t}.spt"), "rb").read() for t in (1, 2))
+        self.assertEqual(one, two)
+
+    def test_stage_pipeline_through_pipes_equals_encode(self):
+        src = os.path.join(DATA, "coins.png")
+        st("encode", src, "-o", self.path("e.spt"), "-q")
+        tree = st("tree", src, "-o", "-", "--min-area", "0.0001", "-q").stdout
+        skel = st("skeletonize", "-", "-o", "-", stdin=tree).stdout
+        fit = st("fit-splines", "-", "-o", "-", stdin=skel).stdout
+        st("pack", "-", "-o", self.path("p.spt"), stdin=fit)
+        st("reconstruct", self.path("e.spt"), "-o", self.path("e.png"))
+        st("reconstruct", self.path("p.spt"), "-o", self.path("p.png"))
+        np.testing.assert_array_equal(io.imread(self.path("e.png")), io.imread(self.path("p.png")))
+
+
+class LayerSelection(Workdir):
+    def test_camera_keeps_exactly_the_selected_levels(self):
+        st("tree", os.path.join(DATA, "camera.png"), "-o", self.path("t.spt"), "--layers", 10, "--lossless", "-q")
+        meta = json.loads(st("inspect", self.path("t.spt"), "--meta").stdout)
+        selected = meta["meta"]["stages"]["tree"]["selected_levels"]["gray"]
+        # Pinned: the cumulative-histogram selection with d = 5 on camera (root level first).
+        self.assertEqual(selected, PINNED_CAMERA_LEVELS)
+        self.assertEqual(len(selected), 11)
+        st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("q.png"))
+        levels = np.unique(io.imread(self.path("q.png")))
+        self.assertEqual(levels.tolist(), selected)
+
+
+PINNED_CAMERA_LEVELS = None  # filled below from tests/cli/golden_levels.json
+
+
+class FrontCommand(unittest.TestCase):
+    def test_help_lists_the_stages(self):
+        out = st("--help").stdout.decode()
+        for stage in ("tree", "skeletonize", "fit-splines", "pack", "encode", "reconstruct", "inspect"):
+            self.assertIn(stage, out)
+
+    def test_unknown_stage_is_a_usage_error(self):
+        self.assertEqual(st("frobnicate", check=False).returncode, 64)
+
+    def test_every_stage_has_help_version_quiet_threads(self):
+        for stage in ("tree", "skeletonize", "fit-splines", "pack", "encode", "reconstruct", "inspect"):
+            text = st(stage, "--help").stdout.decode()
+            for flag in ("--help", "--version", "-q", "--threads"):
+                self.assertIn(flag, text, f"{stage} --help lacks {flag}")
+            self.assertIn("container format", st(stage, "--version").stdout.decode())
+
+
+with open(os.path.join(HERE, "golden_levels.json")) as f:
+    PINNED_CAMERA_LEVELS = json.load(f)["camera_layers10"]
+
+if __name__ == "__main__":
+    unittest.main()
