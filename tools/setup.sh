@@ -41,10 +41,10 @@ case "$mode" in
     ctest --test-dir build -j"$jobs" --output-on-failure || status=1
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir build-asan -j"$jobs" --output-on-failure -LE no-sanitize || status=1
-    if [ -f tools/fuzz/CMakeLists.txt ]; then
-      CXX=clang++ build build-fuzz -DSPLINETREE_FUZZ=ON -DSPLINETREE_TESTS=ON
-      ctest --test-dir build-fuzz --output-on-failure -L fuzz || status=1
-    fi
+    # A short libFuzzer run of the container reader (clang; longer runs: see the README).
+    CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DSPLINETREE_FUZZ=ON >/dev/null
+    cmake --build build-fuzz -j"$jobs" --target fuzz_deserialize >/dev/null
+    ctest --test-dir build-fuzz --output-on-failure -R '^fuzz[.]' || status=1
     exit $status
     ;;
   *)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "spt/cp_codec.hpp"
 #include "spt/errors.hpp"
 
 namespace spt {
@@ -34,6 +35,8 @@ void pack_document(Document& doc, const PackParams& params) {
     PackParams recorded = params;
     recorded.lossless = keep_map;
     doc.meta["stages"]["pack"] = pack_params_json(recorded);
+    // A Draco decoder refuses streams of a newer Draco minor: record what wrote the file.
+    doc.meta["codecs"] = codec_versions();
 }
 
 }  // namespace spt
