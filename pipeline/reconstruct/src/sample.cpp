@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "spt/errors.hpp"
@@ -181,6 +182,18 @@ void check_node(const Splines& sp, std::uint32_t node) {
 
 }  // namespace
 
+double spline_sample_spacing(const float* cr, int n, double max_spacing_px) {
+    // r(t) is a convex combination of the control radii, so min over them bounds the disc
+    // radius R = r + 0.5 from below. Discs of radius R whose centres are d apart leave scallops
+    // of depth ~ d^2 / (8 R) in the union's edge: d = sqrt(8 * kScallopDepth * R) keeps them
+    // within kScallopDepth px, with far fewer discs along thick branches.
+    double min_r = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) min_r = std::min(min_r, static_cast<double>(cr[i]));
+    if (!std::isfinite(min_r)) return max_spacing_px;
+    const double radius = std::max(0.0, min_r + 0.5);
+    return std::max(max_spacing_px, std::sqrt(8.0 * kScallopDepth * radius));
+}
+
 void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out) {
     check_node(sp, node);
@@ -188,7 +201,7 @@ void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
         const std::uint32_t c0 = sp.spline_cp_offset[s];
         const int n = static_cast<int>(sp.spline_cp_offset[s + 1] - c0);
         sample_spline(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
-                      max_spacing_px, out);
+                      spline_sample_spacing(sp.r.data() + c0, n, max_spacing_px), out);
     }
 }
 

@@ -36,7 +36,13 @@ PixelRect unite(const PixelRect& a, const PixelRect& b);  // smallest rect holdi
 void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
                    double max_spacing_px, std::vector<SplinePoint>& out);
 
-// All samples of node `node` (its splines in order), appended to `out`.
+// Sample spacing used for a spline with control radii cr[0..n): max_spacing_px along thin
+// parts, growing as sqrt(radius) along thick ones so that the scallops between consecutive
+// discs stay within kScallopDepth px of the swept shape.
+inline constexpr double kScallopDepth = 0.125;
+double spline_sample_spacing(const float* cr, int n, double max_spacing_px);
+
+// All samples of node `node` (its splines in order, each at spline_sample_spacing), appended to `out`.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out);
 
