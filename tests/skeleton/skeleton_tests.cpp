@@ -24,6 +24,17 @@ BranchList run(const Shape& s, double sigma = 1.0, double floor_imp = 2.0, doubl
     return out;
 }
 
+// The skeletonize stage's settings: boundary pixels (r = 0) kept, image-relative min fragment.
+BranchList run_stage(const Shape& s, double min_frag = 25.6) {
+    SkeletonParams p;
+    p.min_fragment_px = min_frag;
+    p.keep_zero_radius = true;
+    SkeletonScratch scratch;
+    BranchList out;
+    skeletonize_shape(s.view(), p, scratch, out);
+    return out;
+}
+
 std::size_t branch_len(const BranchList& b, std::size_t i) {
     return b.branch_point_offset[i + 1] - b.branch_point_offset[i];
 }
@@ -39,8 +50,9 @@ void expect_well_formed(const BranchList& b) {
         const auto s = b.branch_point_offset[i], e = b.branch_point_offset[i + 1];
         EXPECT_LT(s, e) << "empty branch " << i;
         for (auto k = s; k + 1 < e; ++k) {
-            EXPECT_LE(std::fabs(b.x[k + 1] - b.x[k]), 1.f);
-            EXPECT_LE(std::fabs(b.y[k + 1] - b.y[k]), 1.f);
+            // 8-adjacent pixels, each possibly moved by half a pixel (even-width parts).
+            EXPECT_LE(std::fabs(b.x[k + 1] - b.x[k]), 2.f);
+            EXPECT_LE(std::fabs(b.y[k + 1] - b.y[k]), 2.f);
             EXPECT_FALSE(b.x[k + 1] == b.x[k] && b.y[k + 1] == b.y[k]);
         }
     }
@@ -80,8 +92,8 @@ TEST(Skeleton, SinglePixelFallsBackToOneDisc) {
     ASSERT_EQ(b.branch_count(), 1u);
     EXPECT_EQ(b.x[0], 8.f);
     EXPECT_EQ(b.y[0], 10.f);
-    // A boundary pixel: the rebuilt disc (r + 0.5)^2 = 0.5 covers exactly this pixel.
-    EXPECT_NEAR((b.r[0] + 0.5) * (b.r[0] + 0.5), 0.5, 1e-5);
+    // A boundary pixel: r = 0, the rebuilt disc (r + 0.5)^2 = 1 - 0.75 covers exactly this pixel.
+    EXPECT_NEAR(b.r[0], 0.0, 1e-6);
     SkeletonParams p;
     p.fallback_point = false;
     SkeletonScratch scratch;
@@ -190,8 +202,8 @@ TEST(Skeleton, ShapeTouchingCropEdge) {
         rmax = std::max(rmax, b.r[i]);
     }
     EXPECT_GE(spine, 50u - 15u);
-    // Nearest outside rows are -1 and 15: (r + 0.5)^2 = 8^2 - 0.5.
-    EXPECT_NEAR((rmax + 0.5) * (rmax + 0.5), 63.5, 1e-3);
+    // Nearest outside rows are -1 and 15: (r + 0.5)^2 = 8^2 - 0.75.
+    EXPECT_NEAR((rmax + 0.5) * (rmax + 0.5), 63.25, 1e-3);
     const auto o = overlap(s, run(s, 1.0));
     EXPECT_GE(o.iou, 0.98);
 }
@@ -268,13 +280,81 @@ TEST(Skeleton, CoverageAtDefaultSaliency) {
     }
 }
 
-TEST(Skeleton, EvenWidthBarLosesAtMostOneColumn) {
-    // Known limitation: a 1-pixel-thin skeleton on pixel centres cannot be centred on an even-width
-    // bar, so one side loses a column of pixels.
-    const Shape s = rect_shape(80, 20);
-    const auto o = overlap(s, run(s, 1.0));
-    EXPECT_GE(o.coverage, 1.0 - 1.0 / 20 - 0.01);
-    EXPECT_GE(o.iou, 1.0 - 1.0 / 20 - 0.01);
+TEST(Skeleton, EvenWidthBarIsCoveredByHalfPixelSkeleton) {
+    // A one-pixel skeleton on pixel centres cannot sit in the middle of an even-width bar: the
+    // points move half a pixel onto the medial line and their discs cover both halves.
+    for (int h : {2, 4, 20}) {
+        const Shape s = rect_shape(80, h);
+        const auto b = run_stage(s, 0);
+        expect_well_formed(b);
+        const auto o = overlap(s, b);
+        EXPECT_GE(o.coverage, 0.98) << "h=" << h;
+        EXPECT_GE(o.iou, 0.98) << "h=" << h;
+        std::size_t half = 0;
+        for (float y : b.y) half += y != std::floor(y);
+        EXPECT_GT(half, 40u) << "h=" << h;
+    }
+}
+
+TEST(Skeleton, OnePixelLinesGetASkeleton) {
+    // Horizontal, vertical and diagonal 1-px lines (e.g. thin tripod legs): every pixel is boundary
+    // (r = 0), the collapsed boundary across the line gives the importance.
+    Shape s(60, 60, 4, 4);
+    for (int x = 3; x < 50; ++x) s.at(x, 5) = 1;
+    for (int y = 10; y < 55; ++y) s.at(5, y) = 1;
+    for (int k = 0; k < 40; ++k) s.at(12 + k, 12 + k) = 1;
+    const auto b = run_stage(s);
+    expect_well_formed(b);
+    const auto o = overlap(s, b);
+    EXPECT_GE(o.coverage, 0.97);
+    EXPECT_GE(o.iou, 0.97);
+    EXPECT_LE(b.branch_count(), 3u);
+    for (float r : b.r) EXPECT_NEAR(r, 0.0, 1e-6);
+}
+
+TEST(Skeleton, TwoPixelBarGetsOneHalfPixelBranch) {
+    Shape s(70, 8, 0, 0);
+    add_rect(s, 2, 3, 60, 4);
+    const auto b = run_stage(s);
+    expect_well_formed(b);
+    ASSERT_EQ(b.branch_count(), 1u);
+    const auto o = overlap(s, b);
+    EXPECT_GE(o.coverage, 0.97);
+    EXPECT_EQ(o.iou, o.coverage);  // nothing outside
+    for (float y : b.y) EXPECT_EQ(y, 3.5f);
+}
+
+TEST(Skeleton, SpurPruningKeepsCoverage) {
+    // A jagged boundary (1-px teeth on a wide bar) grows short spurs. Pruning removes the spurs
+    // whose discs add nothing: far fewer branches, the same coverage within a few pixels.
+    Shape s(100, 30, 0, 0);
+    add_rect(s, 2, 5, 97, 24);
+    for (int x = 4; x < 96; x += 3) s.at(x, 4) = 1, s.at(x + 1, 25) = 1;
+    SkeletonParams p;
+    p.spur_max_loss = -1;
+    SkeletonScratch scratch;
+    BranchList raw, pruned;
+    skeletonize_shape(s.view(), p, scratch, raw);
+    p.spur_max_loss = 1;
+    skeletonize_shape(s.view(), p, scratch, pruned);
+    expect_well_formed(pruned);
+    EXPECT_LT(pruned.branch_count(), raw.branch_count());
+    const auto a = overlap(s, raw), c = overlap(s, pruned);
+    const double lost = (a.coverage - c.coverage) * static_cast<double>(s.count());
+    EXPECT_LE(lost, static_cast<double>(raw.branch_count() - pruned.branch_count()) + 0.5);
+    EXPECT_GE(c.iou, 0.97);
+}
+
+TEST(Skeleton, ShortPartsOfSmallShapesSurviveImageRelativeFragmentFilter) {
+    // Two blobs joined by nothing: with an image-relative min fragment of 25 px only the deepest
+    // fragment would survive; the node-relative threshold keeps both.
+    Shape s(40, 20, 0, 0);
+    add_disc(s, 9, 10, 5);
+    add_disc(s, 28, 10, 4);
+    const auto b = run_stage(s);
+    EXPECT_LE(nearest_point(b, 9, 10), 1.5);
+    EXPECT_LE(nearest_point(b, 28, 10), 1.5);
+    EXPECT_GE(overlap(s, b).iou, 0.95);
 }
 
 TEST(Skeleton, CoverageAtLowSaliency) {

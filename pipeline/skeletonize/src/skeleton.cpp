@@ -67,6 +67,8 @@ inline int neighbour_count(const std::uint8_t* s, std::int32_t i, const Grid& g)
 // Radius from the squared distance D to the nearest outside pixel: the disc
 // (x - cx)^2 + (y - cy)^2 <= (r + 0.5)^2 = D - 0.5 holds exactly the lattice points strictly closer
 // than that outside pixel (squared distances are integers), i.e. the maximal inscribed digital disc.
+// Used for the saliency test. The EMITTED radius uses (r + 0.5)^2 = D - 0.75 instead (same lattice
+// disc, see skeleton.hpp), which keeps the discs interpolated between points inside the shape.
 inline double radius_of(std::int32_t d2) { return std::sqrt(static_cast<double>(d2) - 0.5) - 0.5; }
 
 // Step 1 + EDT phase 1 (down pass). The padded grid has a margin of kMargin zero pixels, so every
@@ -76,13 +78,13 @@ inline double radius_of(std::int32_t d2) { return std::sqrt(static_cast<double>(
 constexpr int kMargin = 2;
 constexpr std::uint8_t kSiteBit = 0x10;
 
-void build_mask_and_boundary(const ShapeView& shape, SkeletonScratch& s, const Grid& g, bool& any_inside) {
+void build_mask_and_boundary(const ShapeView& shape, SkeletonScratch& s, const Grid& g, std::size_t& area) {
     const int pw = g.pw, ph = g.ph;
     std::uint8_t* m = s.mask.data();
     std::memset(m, 0, static_cast<std::size_t>(pw) * kMargin);
     std::memset(m + static_cast<std::size_t>(ph - kMargin) * static_cast<std::size_t>(pw), 0,
                 static_cast<std::size_t>(pw) * kMargin);
-    unsigned any = 0;
+    std::size_t any = 0;
     for (int y = 0; y < shape.height; ++y) {
         std::uint8_t* row = m + static_cast<std::size_t>(y + kMargin) * static_cast<std::size_t>(pw);
         const std::uint8_t* src = shape.inside + static_cast<std::size_t>(y) * static_cast<std::size_t>(shape.width);
@@ -91,11 +93,11 @@ void build_mask_and_boundary(const ShapeView& shape, SkeletonScratch& s, const G
         for (int x = 0; x < shape.width; ++x) {
             const std::uint8_t v = src[x] != 0 ? 1 : 0;
             row[x + kMargin] = v;
-            any |= v;
+            any += v;
         }
     }
-    any_inside = any != 0;
-    if (!any_inside) return;
+    area = any;
+    if (area == 0) return;
 
     std::uint8_t* cr = s.cracks.data();
     std::int32_t* cs = s.col_site.data();
@@ -307,6 +309,21 @@ void select_skeleton(SkeletonScratch& s, const Grid& g, const SkeletonParams& p)
                 d = std::min(d, clen[ca] - d);
                 imp = std::max(imp, d);
             }
+            // Thin parts: a pixel with both opposite 4-neighbours outside (a 1-px-wide line or a
+            // 1-px bump) has its two sides collapsed onto it; their boundary distance is its importance.
+            if (imp < kHugeImportance && r2 <= 1) {
+                for (const std::int32_t o : {pw, 1}) {
+                    if (m[i - o] || m[i + o]) continue;
+                    const std::int32_t a0 = i - o, b0 = i + o;
+                    if (contour[a0] != contour[b0]) {
+                        imp = kHugeImportance;
+                        break;
+                    }
+                    float d = std::fabs(param[a0] - param[b0]);
+                    d = std::min(d, clen[contour[a0]] - d);
+                    imp = std::max(imp, d);
+                }
+            }
             if (!(imp > floor_imp)) continue;
             if (static_cast<double>(imp) < sig * radius_of(r2)) continue;
             sk[i] = 1;
@@ -341,7 +358,95 @@ void thin(SkeletonScratch& s, const Grid& g) {
     }
 }
 
-// Step 5b: remove 8-connected fragments with fewer than min_px pixels. The fragment holding the
+// Step 5b: spur pruning. A terminal branch (end point ... pixel before a junction J) is removed
+// when every disc along it lies inside J's disc (within `tol` pixels): the rebuilt shape keeps the
+// pixels, the branch count drops. Lattice points of the disc at p satisfy |q - p|^2 <= D_p - 1, those
+// of J's disc |q - J|^2 <= D_J - 1, so sqrt(D_p - 1) + |p - J| <= sqrt(D_J - 1) + tol is enough.
+// Repeated (a junction that loses its spurs may leave a new spur) at most a few rounds.
+void prune_spurs(SkeletonScratch& s, const Grid& g, int max_loss) {
+    std::vector<std::array<int, 3>>& support = s.support;
+    std::uint8_t* sk = s.skel.data();
+    std::uint8_t* deg = s.visited.data();
+    const std::int32_t* d2 = s.dist2.data();
+    const int pw = g.pw;
+    std::vector<std::int32_t>& path = s.fragment;
+    for (int round = 0; round < 4; ++round) {
+        for (const std::int32_t i : s.skel_list) deg[i] = static_cast<std::uint8_t>(neighbour_count(sk, i, g));
+        bool removed = false;
+        for (const std::int32_t e : s.skel_list) {
+            if (!sk[e] || deg[e] != 1) continue;
+            path.clear();
+            std::int32_t prev = -1, cur = e, junction = -1;
+            for (;;) {
+                path.push_back(cur);
+                std::int32_t next = -1;
+                for (const std::int32_t o : g.nb) {
+                    const std::int32_t n = cur + o;
+                    if (sk[n] && n != prev) {
+                        next = n;
+                        break;
+                    }
+                }
+                if (next < 0 || deg[next] == 1) break;  // a plain line: not a spur
+                if (deg[next] >= 3) {
+                    junction = next;
+                    break;
+                }
+                if (path.size() > 64) break;
+                prev = cur;
+                cur = next;
+            }
+            if (junction < 0) continue;
+            // Support discs: the junction and the other skeleton pixels within 2 px of it.
+            support.clear();
+            const int jx = junction % pw, jy = junction / pw;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx) {
+                    const std::int32_t q = junction + dy * pw + dx;
+                    if (q >= 0 && q < g.pw * g.ph && sk[q] && std::find(path.begin(), path.end(), q) == path.end())
+                        support.push_back({jx + dx, jy + dy, d2[q] - 1});
+                }
+            const double rj = std::sqrt(static_cast<double>(d2[junction] - 1)) + 1e-9;
+            int lost = 0;
+            bool contained = true;
+            for (const std::int32_t p : path) {
+                const int px = p % pw, py = p / pw;
+                const double dx = px - jx, dy = py - jy;
+                const std::int32_t lim = d2[p] - 1;
+                if (std::sqrt(static_cast<double>(lim)) + std::sqrt(dx * dx + dy * dy) <= rj) continue;
+                // Exact: the lattice points of p's disc that no support disc holds.
+                const int rad = static_cast<int>(std::sqrt(static_cast<double>(lim)));
+                for (int qy = -rad; qy <= rad && contained; ++qy)
+                    for (int qx = -rad; qx <= rad; ++qx) {
+                        if (qx * qx + qy * qy > lim) continue;
+                        const int ax = px + qx, ay = py + qy;
+                        bool in = false;
+                        for (const auto& sp : support) {
+                            const int ex = ax - sp[0], ey = ay - sp[1];
+                            if (ex * ex + ey * ey <= sp[2]) {
+                                in = true;
+                                break;
+                            }
+                        }
+                        if (!in && ++lost > max_loss) {
+                            contained = false;
+                            break;
+                        }
+                    }
+                if (!contained) break;
+            }
+            if (!contained) continue;
+            for (const std::int32_t p : path) sk[p] = 0;
+            // The junction keeps the other branches; its degree drops (it may become a chain pixel).
+            deg[junction] = static_cast<std::uint8_t>(neighbour_count(sk, junction, g));
+            removed = true;
+        }
+        if (!removed) break;
+        std::erase_if(s.skel_list, [sk](std::int32_t i) { return sk[i] == 0; });
+    }
+}
+
+// Step 5c: remove 8-connected fragments with fewer than min_px pixels. The fragment holding the
 // deepest skeleton pixel (largest radius, first in raster order) is always kept, so a small shape
 // whose whole skeleton is short (a disc: one pixel) is not erased.
 void drop_small_fragments(SkeletonScratch& s, const Grid& g, double min_px) {
@@ -382,12 +487,57 @@ void drop_small_fragments(SkeletonScratch& s, const Grid& g, double min_px) {
     if (removed) std::erase_if(s.skel_list, [sk](std::int32_t i) { return sk[i] == 0; });
 }
 
+// Sub-pixel placement: a one-pixel skeleton on pixel centres cannot sit in the middle of an
+// even-width part. If a skeleton pixel i has a non-skeleton shape neighbour j at the same distance
+// (the mirror pixel across the true medial line), the point moves to the midpoint of i and j (or the
+// centre of the 2x2 block for a diagonal j) when the nearest outside pixel from there is farther; the
+// distance is taken over the sites of the pixels around the midpoint (the pixels themselves when
+// outside). Works in doubled coordinates: D4 = 4 * squared distance.
+struct PointGeom {
+    int hx, hy;         // point in half pixels (padded grid)
+    std::int64_t d4;    // 4 * squared distance to the nearest outside pixel
+};
+
+PointGeom point_geom(const SkeletonScratch& s, const Grid& g, std::int32_t i) {
+    const int pw = g.pw;
+    const int px = i % pw, py = i / pw;
+    const std::uint8_t* m = s.mask.data();
+    const std::uint8_t* sk = s.skel.data();
+    const std::int32_t* d2 = s.dist2.data();
+    const std::int32_t* site = s.site.data();
+    PointGeom best{2 * px, 2 * py, 4 * static_cast<std::int64_t>(d2[i])};
+    auto d4_from = [&](int mx, int my, std::int32_t q) {
+        const std::int32_t t = m[q] ? site[q] : q;
+        const std::int64_t dx = 2 * (t % pw) - mx, dy = 2 * (t / pw) - my;
+        return dx * dx + dy * dy;
+    };
+    static constexpr std::array<int, 8> kdx{-1, 0, 1, -1, 1, -1, 0, 1}, kdy{-1, -1, -1, 0, 0, 1, 1, 1};
+    for (std::size_t k = 0; k < 8; ++k) {
+        const std::int32_t j = i + g.nb[k];
+        if (!m[j] || sk[j] || d2[j] != d2[i]) continue;
+        const int dx = kdx[k], dy = kdy[k];
+        const int mx = 2 * px + dx, my = 2 * py + dy;
+        std::int64_t d4 = std::numeric_limits<std::int64_t>::max();
+        if (dx != 0 && dy != 0) {
+            for (const std::int32_t q : {i, j, i + dx, i + dy * pw}) d4 = std::min(d4, d4_from(mx, my, q));
+        } else {
+            const std::int32_t perp = dx != 0 ? pw : 1;
+            for (const std::int32_t q : {i, j, i + perp, i - perp, j + perp, j - perp}) d4 = std::min(d4, d4_from(mx, my, q));
+        }
+        if (d4 > best.d4) best = PointGeom{mx, my, d4};
+    }
+    return best;
+}
+
 void emit_point(BranchList& out, const SkeletonScratch& s, const Grid& g, const ShapeView& shape, std::int32_t i) {
-    const int px = i % g.pw;
-    const int py = i / g.pw;
-    out.x.push_back(static_cast<float>(shape.origin_x + px - kMargin));
-    out.y.push_back(static_cast<float>(shape.origin_y + py - kMargin));
-    out.r.push_back(static_cast<float>(radius_of(s.dist2[static_cast<std::size_t>(i)])));
+    const PointGeom p = point_geom(s, g, i);
+    const float fx = static_cast<float>(shape.origin_x - kMargin) + 0.5f * static_cast<float>(p.hx);
+    const float fy = static_cast<float>(shape.origin_y - kMargin) + 0.5f * static_cast<float>(p.hy);
+    // Two neighbouring pixels moved onto the same midpoint: keep one point.
+    if (out.x.size() > out.branch_point_offset.back() && out.x.back() == fx && out.y.back() == fy) return;
+    out.x.push_back(fx);
+    out.y.push_back(fy);
+    out.r.push_back(static_cast<float>(std::sqrt(0.25 * static_cast<double>(p.d4) - 0.75) - 0.5));
 }
 
 void close_branch(BranchList& out) { out.branch_point_offset.push_back(static_cast<std::uint32_t>(out.x.size())); }
@@ -514,15 +664,19 @@ void skeletonize_shape(const ShapeView& shape, const SkeletonParams& params, Ske
     ensure_size(s.env_z, static_cast<std::size_t>(g.pw) + 2);
     ensure_size(s.env_f, static_cast<std::size_t>(g.pw) + 1);
 
-    bool any = false;
-    build_mask_and_boundary(shape, s, g, any);
-    if (!any) return;
+    std::size_t area = 0;
+    build_mask_and_boundary(shape, s, g, area);
+    if (area == 0) return;
     column_pass_up(s, g);
     parameterize_contours(s, g, params.eight_connected);
     row_pass(s, g);
     select_skeleton(s, g, params);
     thin(s, g);
-    if (params.min_fragment_px > 0) drop_small_fragments(s, g, params.min_fragment_px);
+    if (params.spur_max_loss >= 0) prune_spurs(s, g, params.spur_max_loss);
+    if (params.min_fragment_px > 0)
+        drop_small_fragments(s, g,
+                             std::min(params.min_fragment_px,
+                                      params.min_fragment_rel * std::sqrt(static_cast<double>(area))));
 
     const std::size_t before = out.branch_count();
     trace_branches(s, g, shape, out);

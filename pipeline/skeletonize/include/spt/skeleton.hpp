@@ -3,11 +3,21 @@
 //
 // Radius convention: feature sites are the OUTSIDE pixels 4-adjacent to the shape (the pixels just
 // across each boundary crack; arc length is measured along their chain). With D the squared
-// distance from a skeleton pixel to its nearest site, r = sqrt(D - 0.5) - 0.5, so the rebuilt disc
-//     (px - x)^2 + (py - y)^2 <= (r + 0.5)^2 = D - 0.5
+// distance from a skeleton point to its nearest site, r = sqrt(D - 0.75) - 0.5, so the rebuilt disc
+//     (px - x)^2 + (py - y)^2 <= (r + 0.5)^2 = D - 0.75
 // holds exactly the lattice points strictly closer than the nearest outside pixel: the maximal
-// inscribed digital disc (never spills outside, and reproduces e.g. a digital disc exactly).
-// "Radius 0" (dropped unless keep_zero_radius) means a boundary pixel, D = 1, r = 0.207.
+// inscribed digital disc (never spills outside, and reproduces e.g. a digital disc exactly). The
+// margin 0.25 below D (squared lattice distances from a point are spaced by 1) keeps the discs
+// interpolated between consecutive points (polyline / spline rendering) from touching outside pixels
+// at exactly the limit distance. "Radius 0" (dropped unless keep_zero_radius) means a boundary
+// pixel, D = 1, r = 0: the disc covers just that pixel.
+//
+// Points are on pixel centres (integers) or, for even-width parts, on half-integer positions: a
+// skeleton pixel whose mirror pixel across the medial line (a shape neighbour at the same distance)
+// is not on the skeleton moves to their midpoint when that is farther from the outside.
+// Thin parts: a pixel whose two opposite 4-neighbours are both outside (a 1-pixel-wide line) takes
+// the boundary distance between those two as its importance, so 1-px lines get a skeleton.
+// Spur pruning removes terminal branches whose discs add (almost) no pixels (spur_max_loss).
 //
 // Output order (deterministic): branches starting at graph nodes (end points, junctions, isolated
 // pixels) in raster order of the node (and, per node, in the fixed neighbour order
@@ -16,6 +26,7 @@
 // pixels appear in every incident branch; a loop starts and ends at the same pixel.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -25,7 +36,16 @@ struct SkeletonParams {
     double saliency = 1.0;          // keep pixels with importance / radius >= saliency (sigma)
     double importance_floor = 2.0;  // ... and importance > this (boundary arc length, pixels)
     double min_fragment_px = 0;     // drop 8-connected skeleton fragments with fewer pixels (after
-                                    // thinning); the fragment holding the deepest pixel is always kept
+                                    // thinning and spur pruning); the fragment holding the deepest
+                                    // pixel is always kept
+    // The fragment threshold is min(min_fragment_px, min_fragment_rel * sqrt(shape area)): an
+    // image-relative min_fragment_px would otherwise erase every skeleton part of a small shape
+    // but the deepest one.
+    double min_fragment_rel = 0.25;
+    // Spur pruning: a terminal branch (end point to junction) is removed if at most this many
+    // lattice points of its discs lie outside the discs of its junction and the other skeleton
+    // pixels within 2 px of the junction: coverage is kept, the branch count drops. < 0 disables.
+    int spur_max_loss = 1;
     bool eight_connected = true;    // shape connectivity (decides diagonal saddles when tracing contours)
     bool keep_zero_radius = false;  // keep skeleton pixels with r == 0 (the reference drops them)
     bool fallback_point = true;     // if nothing survives, emit one 1-point branch at the deepest pixel
@@ -75,6 +95,7 @@ struct SkeletonScratch {
     std::vector<std::int32_t> stack;       // explicit DFS stack
     std::vector<std::int32_t> fragment;    // pixels of the current fragment
     std::vector<std::uint8_t> visited;     // tracing marks
+    std::vector<std::array<int, 3>> support;  // spur pruning: discs (x, y, max squared distance)
 };
 
 // Computes the skeleton of `shape` and APPENDS its branches to `out`.
