@@ -21,13 +21,13 @@ void pack_document(Document& doc, const PackParams& params) {
         channel.has_skeletons = false;
         channel.skeletons = {};
         if (!keep_map) channel.pixel_node = {};
-        auto snap = [&](std::vector<float>& values) {
-            for (float& v : values) v = float(std::nearbyint(double(v) / params.quant_step) * params.quant_step);
-        };
-        snap(channel.splines.x);
-        snap(channel.splines.y);
-        snap(channel.splines.r);
-        for (float& r : channel.splines.r) r = std::max(r, 0.0f);
+        // Positions to the nearest grid point; radii down to it, so that quantization never
+        // grows a disc past the shape's edge (shrinking by < 1 step loses less: the union of
+        // neighbouring discs still covers).
+        const double step = params.quant_step;
+        for (float& v : channel.splines.x) v = float(std::nearbyint(double(v) / step) * step);
+        for (float& v : channel.splines.y) v = float(std::nearbyint(double(v) / step) * step);
+        for (float& v : channel.splines.r) v = float(std::max(0.0, std::floor(double(v) / step) * step));
     }
     doc.packed = true;
     doc.lossless = keep_map;

@@ -139,6 +139,9 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
     const double length = cl[coarse - 1];
     double steps = std::ceil(length / (0.9 * max_spacing_px));
     if (!std::isfinite(steps) || steps < 1.0) steps = 1.0;
+    // At least 4 samples per knot span: with wide spacing (thick branches) a radius bulge
+    // inside a short span would otherwise fall between two samples.
+    steps = std::max(steps, 4.0 * (n - degree));
     steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
     const auto m = static_cast<std::size_t>(steps);
     Sampler s{poly, max_spacing_px, out, kMaxSamplesPerSpline - 1};

@@ -1,0 +1,87 @@
+"""Encode + reconstruct of synthetic shapes: every node's rebuilt shape against its CC, computed
+independently with scikit-image (connected components of the threshold set)."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+from skimage import io, measure
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_cli import st  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def disc(size=96, r=30):
+    yy, xx = np.mgrid[0:size, 0:size]
+    img = np.zeros((size, size), np.uint8)
+    img[(xx - size / 2 + 0.5) ** 2 + (yy - size / 2 + 0.5) ** 2 <= r * r] = 200
+    return img
+
+
+def rectangle():
+    img = np.zeros((80, 120), np.uint8)
+    img[20:61, 15:106] = 150
+    return img
+
+
+def annulus():
+    yy, xx = np.mgrid[0:100, 0:100]
+    d2 = (xx - 49.5) ** 2 + (yy - 49.5) ** 2
+    img = np.zeros((100, 100), np.uint8)
+    img[(d2 <= 40 ** 2) & (d2 >= 22 ** 2)] = 180
+    return img
+
+
+def figure2():
+    return io.imread(os.path.join(HERE, "..", "..", "examples", "figure2.png"))
+
+
+def node_ious(tmp, img, *options):
+    src = os.path.join(tmp, "shape.png")
+    io.imsave(src, img, check_contrast=False)
+    spt = os.path.join(tmp, "shape.spt")
+    st("encode", src, "-o", spt, "-q", *options)
+    info = json.loads(st("inspect", spt, "--json").stdout)
+    results = []
+    for node in range(1, info["channels"][0]["node_count"]):
+        attrs = json.loads(st("inspect", spt, "--node", node, "--json").stdout)
+        labels = measure.label(img >= attrs["level"], connectivity=2)
+        x0, y0, x1, y1 = attrs["bbox"]
+        candidates = [r for r in measure.regionprops(labels) if r.bbox == (y0, x0, y1, x1)]
+        assert len(candidates) == 1, f"node {node}: no unique CC with bbox {attrs['bbox']}"
+        cc = labels == candidates[0].label
+        mask_png = os.path.join(tmp, "mask.png")
+        st("reconstruct", spt, "--mask", node, "-o", mask_png)
+        shape = io.imread(mask_png) > 0
+        results.append((node, (cc & shape).sum() / (cc | shape).sum()))
+    return results
+
+
+class SyntheticShapes(unittest.TestCase):
+    SHAPES = {"disc": disc, "rectangle": rectangle, "annulus": annulus, "figure2": figure2}
+
+    def check(self, options, bound):
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, make in self.SHAPES.items():
+                img = make()
+                ious = node_ious(tmp, img, *options)
+                if name == "figure2":
+                    self.assertEqual(len(ious) + 1, 7, "Fig. 2 must give its 7-node tree")
+                for node, iou in ious:
+                    print(f"{name} node {node}: IoU {iou:.4f}")
+                    self.assertGreaterEqual(iou, bound, f"{name} node {node}")
+
+    def test_paper_preset(self):
+        self.check(["--preset", "paper"], 0.98)
+
+    def test_tight_tolerance_low_saliency(self):
+        self.check(["--preset", "paper", "--tolerance", "0.3", "--saliency", "0.3"], 0.995)
+
+
+if __name__ == "__main__":
+    unittest.main()

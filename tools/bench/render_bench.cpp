@@ -1,0 +1,76 @@
+// Rendering speed on a real container: full render (best of N), the naive disc-by-disc
+// renderer once, and region re-renders after one-node edits. Usage: render_bench IN.spt [N]
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+#include "spt/container.hpp"
+#include "spt/render.hpp"
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 2) {
+        std::cerr << "usage: render_bench IN.spt [REPEATS]\n";
+        return 64;
+    }
+    const int repeats = argc > 2 ? std::stoi(argv[2]) : 10;
+    spt::Document doc = spt::read_container(argv[1]);
+    const int w = int(doc.width), h = int(doc.height);
+    spt::Channel& channel = doc.channels[0];
+    spt::RenderOptions options;
+    double full_ms = 1e30;
+    std::vector<std::uint16_t> image;
+    for (int r = 0; r < repeats; ++r) {
+        const auto t = Clock::now();
+        image = spt::render_channel(channel, w, h, options);
+        full_ms = std::min(full_ms, ms_since(t));
+    }
+    auto t = Clock::now();
+    const auto naive = spt::naive_render_channel(channel, w, h, options);
+    const double naive_ms = ms_since(t);
+    const bool naive_equal = naive == image;
+
+    // One-node edits: shift a node's control points by one pixel, re-render the union of its
+    // old and new boxes, and check against a full render.
+    const auto cache_start = Clock::now();
+    spt::NodeBBoxCache cache = spt::build_bbox_cache(channel.splines, channel.tree.size(), w, h);
+    const double cache_ms = ms_since(cache_start);
+    double region_total = 0, region_max = 0;
+    int edits = 0;
+    bool region_equal = true;
+    const std::size_t n = channel.tree.size();
+    for (std::size_t k = 1; k < n && edits < 50; k += std::max<std::size_t>(1, n / 50)) {
+        const auto node = std::uint32_t(k);
+        const std::uint32_t c0 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node]];
+        const std::uint32_t c1 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node + 1]];
+        if (c0 == c1) continue;
+        const spt::PixelRect before = cache.box[node];
+        for (std::uint32_t c = c0; c < c1; ++c) channel.splines.x[c] += 1.0f;
+        t = Clock::now();
+        spt::update_bbox_cache(cache, channel.splines, node, w, h);
+        spt::render_region(channel, w, h, spt::unite(before, cache.box[node]), options, image.data(), &cache);
+        const double ms = ms_since(t);
+        region_total += ms;
+        region_max = std::max(region_max, ms);
+        ++edits;
+    }
+    region_equal = spt::render_channel(channel, w, h, options) == image;
+    std::cout << nlohmann::json{{"nodes", n},
+                                {"splines", channel.splines.degree.size()},
+                                {"full_render_ms", full_ms},
+                                {"naive_render_ms", naive_ms},
+                                {"speedup_vs_naive", naive_ms / full_ms},
+                                {"naive_equal", naive_equal},
+                                {"bbox_cache_ms", cache_ms},
+                                {"region_edits", edits},
+                                {"region_rerender_mean_ms", edits ? region_total / edits : 0.0},
+                                {"region_rerender_max_ms", region_max},
+                                {"region_equal_full", region_equal}}
+                     .dump()
+              << "\n";
+    return naive_equal && region_equal ? 0 : 1;
+}
