@@ -111,12 +111,14 @@ nlohmann::json inspect_node(const Document& doc, std::size_t channel, std::uint6
     nlohmann::json children = nlohmann::json::array();
     for (std::uint32_t k = t.child_offset[i]; k < t.child_offset[i + 1]; ++k) children.push_back(t.children[k]);
     nlohmann::json branches = nlohmann::json::array();
+    std::uint64_t skeleton_point_count = 0, control_point_count = 0;
     if (ch.has_skeletons) {
         const Skeletons& s = ch.skeletons;
         for (std::uint32_t b = s.node_branch_offset[i]; b < s.node_branch_offset[i + 1]; ++b) {
             nlohmann::json pts = nlohmann::json::array();
             for (std::uint32_t q = s.branch_point_offset[b]; q < s.branch_point_offset[b + 1]; ++q)
                 pts.push_back({s.x[q], s.y[q], s.r[q]});
+            skeleton_point_count += pts.size();
             branches.push_back({{"branch", b}, {"points", pts}});
         }
     }
@@ -127,6 +129,7 @@ nlohmann::json inspect_node(const Document& doc, std::size_t channel, std::uint6
             nlohmann::json cps = nlohmann::json::array();
             for (std::uint32_t q = s.spline_cp_offset[k]; q < s.spline_cp_offset[k + 1]; ++q)
                 cps.push_back({s.x[q], s.y[q], s.r[q]});
+            control_point_count += cps.size();
             splines.push_back({{"spline", k}, {"degree", s.degree[k]}, {"control_points", cps}});
         }
     }
@@ -142,6 +145,8 @@ nlohmann::json inspect_node(const Document& doc, std::size_t channel, std::uint6
             {"parent", t.parent[i]},
             {"children", children},
             {"removed", !ch.removed.empty() && ch.removed[i] != 0},
+            {"skeleton_point_count", skeleton_point_count},
+            {"control_point_count", control_point_count},
             {"branches", branches},
             {"splines", splines}};
 }
