@@ -5,6 +5,7 @@
 #include <bit>
 #include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -762,8 +763,13 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
         ::unlink(tmp.c_str());
         fail(code, path + ": " + what + ": " + std::strerror(err));
     };
+    // The rename makes a write atomic for readers and against a failing process; the fsyncs of
+    // the file and its folder add durability against power loss. SPLINETREE_FSYNC=0 skips them
+    // (scratch outputs, slow virtual disks).
+    const char* sync_env = std::getenv("SPLINETREE_FSYNC");
+    const bool durable = sync_env == nullptr || std::string(sync_env) != "0";
     if (!write_all(fd, bytes)) abandon(kExitIo, "write error");
-    if (::fsync(fd) != 0) abandon(kExitIo, "fsync failed");
+    if (durable && ::fsync(fd) != 0) abandon(kExitIo, "fsync failed");
     if (::close(fd) != 0) {
         const int err = errno;
         ::unlink(tmp.c_str());
@@ -774,7 +780,7 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
         ::unlink(tmp.c_str());
         fail(kExitCantCreate, path + ": cannot rename into place: " + std::strerror(err));
     }
-    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    const int dfd = durable ? ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC) : -1;
     if (dfd >= 0) {
         ::fsync(dfd);  // best effort: make the rename durable
         ::close(dfd);

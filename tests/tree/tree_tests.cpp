@@ -224,6 +224,36 @@ TEST(CcMask, EqualsTheDescendantsOfTheNode) {
     }
 }
 
+TEST(CcMask, FillsOnlySmallHoles) {
+    // A 20x12 block with a 3x3 hole, a 5x5 hole and a notch open to the outside, in a crop
+    // with the 1-pixel zero margin.
+    spt::CcMask mask;
+    mask.width = 22;
+    mask.height = 14;
+    mask.inside.assign(22 * 14, 0);
+    auto at = [&](int x, int y) -> std::uint8_t& { return mask.inside[std::size_t(y) * 22 + x]; };
+    for (int y = 1; y <= 12; ++y)
+        for (int x = 1; x <= 20; ++x) at(x, y) = 1;
+    for (int y = 3; y < 6; ++y)
+        for (int x = 3; x < 6; ++x) at(x, y) = 0;    // 9 px
+    for (int y = 4; y < 9; ++y)
+        for (int x = 10; x < 15; ++x) at(x, y) = 0;  // 25 px
+    for (int y = 1; y < 4; ++y) at(17, y) = 0;       // notch touching the outside
+    at(18, 9) = 0;  // one pixel that touches the 5x5 hole only diagonally: its own 1-px hole
+    at(15, 9) = 0;  // 4-adjacent to nothing but the shape: a 1-px hole
+    std::vector<std::int32_t> scratch;
+    spt::fill_small_holes(mask, 10, 8, scratch);
+    EXPECT_EQ(at(4, 4), 1);    // small hole filled
+    EXPECT_EQ(at(12, 6), 0);   // big hole kept
+    EXPECT_EQ(at(17, 2), 0);   // the notch is outside, never filled
+    EXPECT_EQ(at(18, 9), 1);
+    EXPECT_EQ(at(15, 9), 1);
+    EXPECT_EQ(at(0, 0), 0);    // the margin
+    std::size_t filled = 0;
+    for (auto v : mask.inside) filled += v;
+    EXPECT_EQ(filled, 20u * 12u - 25u - 3u);
+}
+
 TEST(LayerSelection, QuantizedTreeIsTheTreeOfTheQuantizedImage) {
     const Img img = random_image(60, 45, 256, 13);
     for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {

@@ -47,40 +47,40 @@ void extract_cc_mask(const NodeArrays& tree, const SubtreeIndex& index, std::uin
 
 void fill_small_holes(CcMask& mask, std::size_t max_hole_area, int shape_connectivity,
                       std::vector<std::int32_t>& scratch) {
-    if (max_hole_area == 0) return;
-    const int w = mask.width, h = mask.height;
+    if (max_hole_area == 0 || mask.width < 3 || mask.height < 3) return;
+    const int w = mask.width;
+    const std::int32_t size = std::int32_t(w) * mask.height;
     std::uint8_t* m = mask.inside.data();
-    // 2 marks background already visited. Every background component is flooded once; the
-    // pixels of the current one sit in `scratch` so that a small hole can be filled in place.
-    constexpr std::uint8_t kVisited = 2;
-    const bool eight = shape_connectivity == 4;  // the background's connectivity is the dual
-    for (int start = 0; start < w * h; ++start) {
-        if (m[start] != 0) continue;
+    // The background's connectivity is the dual of the shape's (4 for an 8-connected shape).
+    const std::int32_t offsets[8] = {-1, 1, -w, w, -w - 1, -w + 1, w - 1, w + 1};
+    const int count = shape_connectivity == 4 ? 8 : 4;
+    constexpr std::uint8_t kOutside = 2, kHole = 3;
+    // Floods the zero pixels connected to `start`, marking them `mark`, into scratch. With the
+    // zero margin ring every step from a hole stays inside the crop, and the only steps that
+    // wrap around a row join margin pixels to margin pixels, so no coordinate checks are needed.
+    auto flood = [&](std::int32_t start, std::uint8_t mark) {
         scratch.clear();
         scratch.push_back(start);
-        m[start] = kVisited;
-        bool touches_border = false;
+        m[start] = mark;
         for (std::size_t head = 0; head < scratch.size(); ++head) {
-            const int p = scratch[head];
-            const int x = p % w, y = p / w;
-            if (x == 0 || y == 0 || x == w - 1 || y == h - 1) touches_border = true;
-            for (int dy = -1; dy <= 1; ++dy) {
-                for (int dx = -1; dx <= 1; ++dx) {
-                    if ((dx == 0 && dy == 0) || (!eight && dx != 0 && dy != 0)) continue;
-                    const int qx = x + dx, qy = y + dy;
-                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-                    const int q = qy * w + qx;
-                    if (m[q] == 0) {
-                        m[q] = kVisited;
-                        scratch.push_back(q);
-                    }
+            const std::int32_t p = scratch[head];
+            for (int k = 0; k < count; ++k) {
+                const std::int32_t q = p + offsets[k];
+                if (q >= 0 && q < size && m[q] == 0) {
+                    m[q] = mark;
+                    scratch.push_back(q);
                 }
             }
         }
-        const bool fill = !touches_border && scratch.size() < max_hole_area;
-        for (const int p : scratch) m[p] = fill ? 1 : kVisited;
+    };
+    flood(0, kOutside);  // the margin ring and everything it reaches
+    for (std::int32_t p = 0; p < size; ++p) {
+        if (m[p] != 0) continue;
+        flood(p, kHole);
+        if (scratch.size() < max_hole_area)
+            for (const std::int32_t q : scratch) m[q] = 1;
     }
-    for (int p = 0; p < w * h; ++p) m[p] = m[p] == 1;
+    for (std::int32_t p = 0; p < size; ++p) m[p] = m[p] == 1;
 }
 
 }  // namespace spt

@@ -34,6 +34,7 @@ void extract_cc_mask(const NodeArrays& tree, const SubtreeIndex& index, std::uin
 // fewer than `max_hole_area` pixels: the small-hole filling applied to every CC before
 // skeletonization, so that specks inside a shape do not turn its medial axis into a network
 // of loops. Background connectivity is the dual of the shape's (4 for an 8-connected shape).
+// Needs the zero margin ring that extract_cc_mask adds with margin >= 1.
 void fill_small_holes(CcMask& mask, std::size_t max_hole_area, int shape_connectivity,
                       std::vector<std::int32_t>& scratch);
 
