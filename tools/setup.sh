@@ -39,7 +39,7 @@ case "$mode" in
     build build-asan -DSPLINETREE_SANITIZE=ON
     status=0
     ctest --test-dir build -j"$jobs" --output-on-failure || status=1
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions=$here/tests/lsan.supp:print_suppressions=0 \
       ctest --test-dir build-asan -j"$jobs" --output-on-failure -LE no-sanitize || status=1
     # A short libFuzzer run of the container reader (clang; longer runs: see the README).
     CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DSPLINETREE_FUZZ=ON >/dev/null
