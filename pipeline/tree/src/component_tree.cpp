@@ -67,14 +67,23 @@ struct Flooded {
 template <int Connectivity>
 Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t height, int max_key,
               std::vector<std::uint32_t>& pixel_node) {
-    const std::size_t n = std::size_t(width) * height;
-    const std::int64_t w = width;
+    // Work on a copy padded by one pixel on every side whose border is marked as reached:
+    // neighbours then need neither bounds checks nor coordinates (no division per pixel).
+    const std::uint32_t pw = width + 2;
+    const std::size_t padded = std::size_t(pw) * (height + 2);
+    std::vector<std::uint16_t> pkey(padded, 0);
+    std::vector<std::uint8_t> reached(padded, 1);
+    for (std::uint32_t y = 0; y < height; ++y) {
+        const std::size_t row = std::size_t(y + 1) * pw + 1;
+        std::copy(key + std::size_t(y) * width, key + std::size_t(y + 1) * width, pkey.begin() + std::ptrdiff_t(row));
+        std::fill(reached.begin() + std::ptrdiff_t(row), reached.begin() + std::ptrdiff_t(row + width), 0);
+    }
+    pixel_node.assign(padded, 0);
+    const std::int32_t w = std::int32_t(pw);
     constexpr int kCount = Connectivity;
-    constexpr int dx[8] = {1, 0, -1, 0, 1, -1, -1, 1};
-    constexpr int dy[8] = {0, 1, 0, -1, 1, 1, -1, -1};
+    const std::int32_t offset[8] = {1, w, -1, -w, w + 1, w - 1, -w - 1, -w + 1};
 
     Flooded out;
-    std::vector<std::uint8_t> reached(n, 0);
     BoundaryQueue queue(max_key);
     struct Open {
         std::uint32_t node;
@@ -87,29 +96,27 @@ Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t heigh
         return std::uint32_t(out.key.size() - 1);
     };
 
-    std::uint32_t p = 0;
+    std::uint32_t p = pw + 1;  // pixel (0, 0)
     int next = 0;
-    reached[0] = 1;
-    stack.push_back({new_node(key[0]), key[0]});
+    reached[p] = 1;
+    stack.push_back({new_node(pkey[p]), pkey[p]});
     for (;;) {
-        const std::uint32_t x = p % width, y = p / width;
         bool descended = false;
+        const std::uint16_t kp = pkey[p];
         for (; next < kCount; ++next) {
-            const std::int64_t qx = std::int64_t(x) + dx[next], qy = std::int64_t(y) + dy[next];
-            if (qx < 0 || qy < 0 || qx >= w || qy >= std::int64_t(height)) continue;
-            const std::uint32_t q = std::uint32_t(qy * w + qx);
+            const std::uint32_t q = std::uint32_t(std::int32_t(p) + offset[next]);
             if (reached[q]) continue;
             reached[q] = 1;
-            if (key[q] < key[p]) {
+            if (pkey[q] < kp) {
                 // A lower neighbour: park p (resuming after this neighbour) and go down first.
-                queue.push(key[p], p | std::uint32_t(next + 1) << kNeighbourShift);
+                queue.push(kp, p | std::uint32_t(next + 1) << kNeighbourShift);
                 p = q;
                 next = 0;
-                stack.push_back({new_node(key[q]), key[q]});
+                stack.push_back({new_node(pkey[q]), pkey[q]});
                 descended = true;
                 break;
             }
-            queue.push(key[q], q);
+            queue.push(pkey[q], q);
         }
         if (descended) continue;
         pixel_node[p] = stack.back().node;
@@ -117,7 +124,7 @@ Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t heigh
         const std::uint32_t entry = queue.pop_lowest();
         p = entry & kPixelMask;
         next = int(entry >> kNeighbourShift);
-        const std::uint16_t k = key[p];
+        const std::uint16_t k = pkey[p];
         // Close every open component below k: each either merges into the one beneath it or
         // gets a new parent node at level k.
         while (stack.back().key < k) {
@@ -134,6 +141,12 @@ Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t heigh
     }
     for (std::size_t i = stack.size(); i-- > 1;) out.parent[stack[i].node] = stack[i - 1].node;
     out.parent[stack[0].node] = stack[0].node;
+    // Drop the padding in place (every row moves towards the front).
+    for (std::uint32_t y = 0; y < height; ++y)
+        std::copy_n(pixel_node.begin() + std::ptrdiff_t(std::size_t(y + 1) * pw + 1), width,
+                    pixel_node.begin() + std::ptrdiff_t(std::size_t(y) * width));
+    pixel_node.resize(std::size_t(width) * height);
+    pixel_node.shrink_to_fit();
     return out;
 }
 
@@ -156,8 +169,9 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
         key = key_storage.data();
     }
 
-    if (n > kPixelMask) fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
-    std::vector<std::uint32_t> pixel_node(n);
+    if ((std::size_t(width) + 2) * (std::size_t(height) + 2) > kPixelMask)
+        fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
+    std::vector<std::uint32_t> pixel_node;
     const Flooded flooded = connectivity == 4 ? flood<4>(key, width, height, max_value, pixel_node)
                                               : flood<8>(key, width, height, max_value, pixel_node);
 
