@@ -65,7 +65,7 @@ struct Flooded {
 // level-sorted union-find touches the image at random). Builds the tree of lower level sets
 // of `key`; pixel_node gets each pixel's node in creation order.
 template <int Connectivity>
-Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t height, int max_key,
+Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std::uint32_t height, int max_key,
               std::vector<std::uint32_t>& pixel_node) {
     // Work on a copy padded by one pixel on every side whose border is marked as reached:
     // neighbours then need neither bounds checks nor coordinates (no division per pixel).
@@ -75,7 +75,12 @@ Flooded flood(const std::uint16_t* key, std::uint32_t width, std::uint32_t heigh
     std::vector<std::uint8_t> reached(padded, 1);
     for (std::uint32_t y = 0; y < height; ++y) {
         const std::size_t row = std::size_t(y + 1) * pw + 1;
-        std::copy(key + std::size_t(y) * width, key + std::size_t(y + 1) * width, pkey.begin() + std::ptrdiff_t(row));
+        const std::uint16_t* src = levels + std::size_t(y) * width;
+        std::uint16_t* dst = pkey.data() + row;
+        if (invert)
+            for (std::uint32_t x = 0; x < width; ++x) dst[x] = std::uint16_t(max_key - src[x]);
+        else
+            std::copy(src, src + width, dst);
         std::fill(reached.begin() + std::ptrdiff_t(row), reached.begin() + std::ptrdiff_t(row + width), 0);
     }
     pixel_node.assign(padded, 0);
@@ -161,19 +166,13 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
 
     // The flooding builds the tree of lower level sets of its key: the level itself for a
     // min-tree, its complement for a max-tree, so one engine serves both.
-    std::vector<std::uint16_t> key_storage;
-    const std::uint16_t* key = levels;
-    if (kind == TreeKind::Max) {
-        key_storage.resize(n);
-        for (std::size_t p = 0; p < n; ++p) key_storage[p] = std::uint16_t(max_value - levels[p]);
-        key = key_storage.data();
-    }
+    const bool invert = kind == TreeKind::Max;
 
     if ((std::size_t(width) + 2) * (std::size_t(height) + 2) > kPixelMask)
         fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
     std::vector<std::uint32_t> pixel_node;
-    const Flooded flooded = connectivity == 4 ? flood<4>(key, width, height, max_value, pixel_node)
-                                              : flood<8>(key, width, height, max_value, pixel_node);
+    const Flooded flooded = connectivity == 4 ? flood<4>(levels, invert, width, height, max_value, pixel_node)
+                                              : flood<8>(levels, invert, width, height, max_value, pixel_node);
 
     // Renumber by descending key (creation order among equals), so that every parent precedes
     // its children (a parent's key is strictly higher): ascending level for a max-tree.
@@ -214,8 +213,11 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
             // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p (higher
             // key, or off the image), -1 once it has joined them (lower key); equal keys share a
             // node and cancel out. Summed over a CC, this is its perimeter.
-            const int k = key[p];
-            auto edge = [&](std::size_t q) { return key[q] > k ? 1 : (key[q] < k ? -1 : 0); };
+            const int k = levels[p];
+            auto edge = [&](std::size_t q) {
+                const int d = invert ? k - levels[q] : levels[q] - k;  // > 0: q has the higher key
+                return d > 0 ? 1 : (d < 0 ? -1 : 0);
+            };
             int delta = 0;
             delta += x == 0 ? 1 : edge(p - 1);
             delta += x + 1 == width ? 1 : edge(p + 1);
