@@ -85,3 +85,44 @@ class SyntheticShapes(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class DevelopmentImageQuality(unittest.TestCase):
+    """Lower bounds on the rebuild quality at the paper preset, from our measurements (README)."""
+    BOUNDS = {"camera": 0.83, "coins": 0.84}
+
+    def test_ssim_lower_bounds(self):
+        from skimage import metrics
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, bound in self.BOUNDS.items():
+                src = f"/usr/lib/python3/dist-packages/skimage/data/{name}.png"
+                spt, png = os.path.join(tmp, "e.spt"), os.path.join(tmp, "r.png")
+                st("encode", src, "-o", spt, "-q", "--preset", "paper")
+                st("reconstruct", spt, "-o", png)
+                ssim = metrics.structural_similarity(io.imread(src), io.imread(png))
+                print(f"{name}: SSIM {ssim:.4f} (bound {bound})")
+                self.assertGreaterEqual(ssim, bound, name)
+
+
+class ColourThroughSplines(unittest.TestCase):
+    def test_rgba_keeps_channel_order_and_alpha(self):
+        from skimage import data
+        rgb = data.astronaut()[::4, ::4]
+        h, w = rgb.shape[:2]
+        yy, xx = np.mgrid[0:h, 0:w]
+        alpha = np.where((xx - w / 2) ** 2 + (yy - h / 2) ** 2 < (h / 3) ** 2, 255, 60).astype(np.uint8)
+        # Swap channels so that order mistakes show: a strongly red-tinted image.
+        tinted = rgb.copy()
+        tinted[..., 0] = np.maximum(tinted[..., 0], 200)
+        with tempfile.TemporaryDirectory() as tmp:
+            src, spt, png = (os.path.join(tmp, n) for n in ("in.png", "e.spt", "out.png"))
+            io.imsave(src, np.dstack([tinted, alpha]), check_contrast=False)
+            st("encode", src, "-o", spt, "-q")
+            st("reconstruct", spt, "-o", png)
+            out = io.imread(png)
+            self.assertEqual(out.shape, (h, w, 4))
+            for k in range(3):
+                self.assertLess(abs(out[..., k].mean() - tinted[..., k].mean()), 10, f"channel {k}")
+            self.assertGreater(out[..., 0].mean(), out[..., 2].mean() + 40)  # red stays red
+            # Alpha: the disc of 255 on 60 comes back (a two-level image is encoded almost exactly).
+            self.assertGreater((np.abs(out[..., 3].astype(int) - alpha) <= 2).mean(), 0.98)
