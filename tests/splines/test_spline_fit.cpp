@@ -141,7 +141,7 @@ TEST(SplineFit, SineWaveWithinTolerance) {
     for (int i = 0; i <= 150; ++i) s.add(i, 50 + 20 * std::sin(i / 15.0), 5.0);
     const auto l = fit(s);
     check_well_formed(l, s);
-    EXPECT_EQ(l.size(), 1u);
+    EXPECT_LE(l.size(), 2u);  // conservative radii need the curve within about half the tolerance
     check_within_tolerance(l, s);
 }
 
@@ -443,6 +443,108 @@ TEST(SplineFit, ExtremeParametersAndValuesStayFinite) {
     for (int i = 0; i < 30; ++i) neg.add(i, 0, -1);
     const auto n = fit(neg);
     for (float r : n.r) EXPECT_EQ(r, 0.0f);
+}
+
+}  // namespace
+
+namespace {
+
+// Largest excess of the rebuilt discs over the samples' union of discs along their polyline: for
+// curve points every 1/64 knot span, r(t) + min over all sample segments of min_u |C(t) - P(u)| -
+// rho(u) (rho linear between the samples' radii). <= e means every rebuilt disc lies within e of
+// the samples' union. Brute force over all segments (independent of the fitter's windowed search).
+double max_excess_over_tube(const spt::SplineList& l, const Samples& s) {
+    double worst = -std::numeric_limits<double>::infinity();
+    for (std::size_t sp = 0; sp < l.size(); ++sp) {
+        const int spans = std::max(1, l.control_points(sp) - l.degree[sp]);
+        for (int k = 0; k <= 64 * spans; ++k) {
+            const auto q = eval(l, sp, static_cast<double>(k) / (64 * spans));
+            double gap = std::numeric_limits<double>::infinity();
+            for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+                // Fine sampling of the segment (the test does not share the fitter's closed form).
+                for (int j = 0; j <= 32; ++j) {
+                    const double u = j / 32.0;
+                    const double px = s.x[i] + u * (s.x[i + 1] - s.x[i]), py = s.y[i] + u * (s.y[i + 1] - s.y[i]);
+                    const double pr = s.r[i] + u * (s.r[i + 1] - s.r[i]);
+                    gap = std::min(gap, std::hypot(q.x - px, q.y - py) - pr);
+                }
+            }
+            worst = std::max(worst, q.r + gap);
+        }
+    }
+    return worst;
+}
+
+Samples noisy_circle(double radius, double noise, double rnoise, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> d(-1.0, 1.0);
+    Samples s;
+    const int n = static_cast<int>(1.8 * kPi * radius);  // about 1 px apart, 0.9 of a turn
+    for (int i = 0; i <= n; ++i) {
+        const double a = 1.8 * kPi * i / n;
+        const double rr = radius + noise * d(rng);
+        s.add(50 + rr * std::cos(a), 50 + rr * std::sin(a), std::max(0.0, 4 + 0.5 * std::sin(3 * a) + rnoise * d(rng)));
+    }
+    return s;
+}
+
+TEST(SplineFit, RebuiltUnionOfNoisyCircleStaysWithinSamplesUnion) {
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+        const Samples s = noisy_circle(30, 0.3, 0.3, seed);  // about a skeleton's pixel jitter
+        SCOPED_TRACE(seed);
+        for (double tol : {1.45, 0.3}) {
+            spt::FitParams prm;
+            prm.tolerance_px = prm.radius_tolerance_px = tol;
+            const auto l = fit(s, prm);
+            check_well_formed(l, s);
+            EXPECT_LE(max_excess_over_tube(l, s), 0.2 + 0.02) << "tolerance " << tol;
+            // Coverage: every sample's disc is within the tolerance of a rebuilt disc.
+            const auto st = spt::max_fit_error(l, 0, l.size(), s.x.data(), s.y.data(), s.r.data(), s.size(), prm);
+            EXPECT_LE(st.max_position_error, tol + 1e-6);
+            EXPECT_LE(st.max_coverage_deficit, tol + 0.02) << "tolerance " << tol;
+            // Conservative radii cost control points (the curve must follow the jitter more
+            // closely to keep covering the samples), but within bounds.
+            EXPECT_LE(l.x.size(), tol > 1 ? s.size() / 5 : s.size()) << "tolerance " << tol;
+        }
+        // Without the conservative pass the same fit spills well beyond the allowance.
+        spt::FitParams loose;
+        loose.spill_allowance_px = -1;
+        EXPECT_GT(max_excess_over_tube(fit(s, loose), s), 0.4);
+    }
+}
+
+TEST(SplineFit, ConservativeRadiiKeepCleanShapesExact) {
+    // Samples that a spline represents exactly need no lowering: the radii stay those of the samples.
+    Samples s;
+    for (int i = 0; i <= 80; ++i) {
+        const double u = i / 80.0;
+        s.add(5 + 0.6 * i, 7 + 0.8 * i, 2 + 12 * u * (1 - u));
+    }
+    const auto l = fit(s);
+    ASSERT_EQ(l.size(), 1u);
+    const auto st = spt::max_fit_error(l, 0, 1, s.x.data(), s.y.data(), s.r.data(), s.size());
+    EXPECT_LT(st.max_radius_error, 0.05);
+    EXPECT_LE(max_excess_over_tube(l, s), 0.2 + 1e-3);
+}
+
+TEST(SplineFit, ThinStaircaseStaysInsideItsTube) {
+    // 1-px lines (radius 0) cannot be made conservative by radii: the curve must stay near them.
+    Samples s;
+    int px = -1, py = -1;
+    for (int i = 0; i <= 600; ++i) {
+        const double a = kPi * i / 600;
+        const int qx = static_cast<int>(std::lround(100 + 40 * std::cos(a)));
+        const int qy = static_cast<int>(std::lround(100 + 25 * std::sin(a)));
+        if (qx == px && qy == py) continue;
+        px = qx;
+        py = qy;
+        s.add(qx, qy, 0.0);
+    }
+    const auto l = fit(s);
+    check_well_formed(l, s);
+    check_within_tolerance(l, s);
+    for (float r : l.r) EXPECT_EQ(r, 0.0f);
+    EXPECT_LT(l.x.size(), s.size() / 3);
 }
 
 }  // namespace

@@ -162,10 +162,47 @@ struct Fitter {
             s.tc[m - 1] = 1.0;
             tparam = s.tc.data();
             solve(a, b, p, ncp);
-            good = ok(measure(a, b, p, ncp, false, round + 1 < rounds));
+            good = ok(measure(a, b, p, ncp, false, round + 1 < rounds)) && conservative(a, b, p, ncp);
         }
         tparam = s.t.data();
         return good;
+    }
+
+    // Banded Cholesky A = L L^T in place of s.band (u unknowns, half bandwidth p, row j holds
+    // columns j - d at j * (p + 1) + d).
+    void factor_band(int u, int p) {
+        const int w = p + 1;
+        double* L = s.band.data();
+        for (int j = 0; j < u; ++j) {
+            const int k0 = std::max(0, j - p);
+            for (int k = k0; k <= j; ++k) {
+                double v = L[static_cast<std::size_t>(j) * w + (j - k)];
+                for (int l = std::max(k0, k - p); l < k; ++l)
+                    v -= L[static_cast<std::size_t>(j) * w + (j - l)] * L[static_cast<std::size_t>(k) * w + (k - l)];
+                if (k == j) {
+                    L[static_cast<std::size_t>(j) * w] = std::sqrt(std::max(v, 1e-300));
+                } else {
+                    L[static_cast<std::size_t>(j) * w + (j - k)] = v / L[static_cast<std::size_t>(k) * w];
+                }
+            }
+        }
+    }
+
+    // Solves L L^T q = rhs in place with the factor of factor_band.
+    void solve_band(double* rhs, int u, int p) const {
+        const int w = p + 1;
+        const double* L = s.band.data();
+        for (int j = 0; j < u; ++j) {  // L z = rhs
+            double v = rhs[j];
+            for (int k = std::max(0, j - p); k < j; ++k) v -= L[static_cast<std::size_t>(j) * w + (j - k)] * rhs[k];
+            rhs[j] = v / L[static_cast<std::size_t>(j) * w];
+        }
+        for (int j = u - 1; j >= 0; --j) {  // L^T q = z
+            double v = rhs[j];
+            for (int k = j + 1; k <= std::min(u - 1, j + p); ++k)
+                v -= L[static_cast<std::size_t>(k) * w + (k - j)] * rhs[k];
+            rhs[j] = v / L[static_cast<std::size_t>(j) * w];
+        }
     }
 
     // Least-squares control points for samples [a, b] with parameters tparam, end points fixed.
@@ -231,34 +268,8 @@ struct Fitter {
         s.bx[u - 1] += lambda * fx[1];
         s.by[u - 1] += lambda * fy[1];
         s.br[u - 1] += lambda * fr[1];
-        // Banded Cholesky A = L L^T in place.
-        double* L = s.band.data();
-        for (int j = 0; j < u; ++j) {
-            const int k0 = std::max(0, j - p);
-            for (int k = k0; k <= j; ++k) {
-                double v = L[static_cast<std::size_t>(j) * w + (j - k)];
-                for (int l = std::max(k0, k - p); l < k; ++l)
-                    v -= L[static_cast<std::size_t>(j) * w + (j - l)] * L[static_cast<std::size_t>(k) * w + (k - l)];
-                if (k == j) {
-                    L[static_cast<std::size_t>(j) * w] = std::sqrt(std::max(v, 1e-300));
-                } else {
-                    L[static_cast<std::size_t>(j) * w + (j - k)] = v / L[static_cast<std::size_t>(k) * w];
-                }
-            }
-        }
-        for (double* rhs : {s.bx.data(), s.by.data(), s.br.data()}) {
-            for (int j = 0; j < u; ++j) {  // L z = rhs
-                double v = rhs[j];
-                for (int k = std::max(0, j - p); k < j; ++k) v -= L[static_cast<std::size_t>(j) * w + (j - k)] * rhs[k];
-                rhs[j] = v / L[static_cast<std::size_t>(j) * w];
-            }
-            for (int j = u - 1; j >= 0; --j) {  // L^T q = z
-                double v = rhs[j];
-                for (int k = j + 1; k <= std::min(u - 1, j + p); ++k)
-                    v -= L[static_cast<std::size_t>(k) * w + (k - j)] * rhs[k];
-                rhs[j] = v / L[static_cast<std::size_t>(j) * w];
-            }
-        }
+        factor_band(u, p);
+        for (double* rhs : {s.bx.data(), s.by.data(), s.br.data()}) solve_band(rhs, u, p);
         for (int j = 0; j < u; ++j) {
             const double tj = static_cast<double>(j + 1) / last;
             const auto lerp = [tj](double e0, double e1) { return e0 + (e1 - e0) * tj; };
@@ -306,6 +317,7 @@ struct Fitter {
                 st.worst_sample = i;
             }
             st.max_radius_error = std::max(st.max_radius_error, er);
+            st.max_coverage_deficit = std::max(st.max_coverage_deficit, std::sqrt(d2) + s.pr[a + i] - pj.r);
             if (early_exit && (d2 > tol2 || er > prm.radius_tolerance_px)) {
                 st.max_position_error = std::sqrt(worst2);
                 return st;
@@ -313,6 +325,217 @@ struct Fitter {
         }
         st.max_position_error = std::sqrt(worst2);
         return st;
+    }
+
+    // Gap of a disc centred at (qx, qy) to the tube of the sample segment [i, i + 1]: the minimum
+    // over the segment of |Q - P(u)| - rho(u), rho linear from r_i to r_{i+1}. A disc of radius r at Q
+    // lies inside that segment's tube iff r + gap <= 0. The function is convex in u, so the clamped
+    // stationary point is the minimum.
+    double segment_gap(double qx, double qy, std::size_t i) const {
+        const double x0 = s.px[i], y0 = s.py[i], r0 = s.pr[i];
+        const double dx = s.px[i + 1] - x0, dy = s.py[i + 1] - y0, dr = s.pr[i + 1] - r0;
+        const double ex = qx - x0, ey = qy - y0;
+        const double len2 = dx * dx + dy * dy;
+        if (!(len2 > 1e-18)) return std::sqrt(ex * ex + ey * ey) - std::max(r0, s.pr[i + 1]);
+        const double len = std::sqrt(len2);
+        const double along = (ex * dx + ey * dy) / len, h = std::abs(ex * dy - ey * dx) / len;
+        const double k = dr / len;  // d rho / d u
+        double u;
+        if (k >= 1.0) {
+            u = len;
+        } else if (k <= -1.0) {
+            u = 0.0;
+        } else {
+            u = std::clamp(along + k * h / std::sqrt(1.0 - k * k), 0.0, len);
+        }
+        const double du = u - along;
+        return std::sqrt(du * du + h * h) - (r0 + k * u);
+    }
+
+    static constexpr double kDenseSpacing = 0.2;   // px between the curve points checked for excess
+    // The excess may peak between the checked points (the tube of jagged samples has notches):
+    // they are held to the allowance minus this.
+    static constexpr double kSamplingMargin = 0.02;
+    static constexpr double kExcessSlack = 0.02;   // px of excess left over that still passes
+
+    // Radius of the trial at dense point k.
+    double dense_r(std::size_t k, int p) const {
+        const double* bs = &s.dense_basis[k * static_cast<std::size_t>(p + 1)];
+        const int f = s.dense_first[k];
+        double rt = 0.0;
+        for (int l = 0; l <= p; ++l) rt += bs[l] * s.cr[f + l];
+        return rt;
+    }
+
+    // Interior radius control points by least squares on the nd dense points with targets
+    // s.target (end points kept); targets are lowered where the result exceeds the allowed radius
+    // allow - gap, and the fit repeated (a cheap stand-in for the constrained problem).
+    void fit_radius_to_tube(std::size_t nd, int p, int ncp, double allow) {
+        const int u = ncp - 2, w = p + 1, last = ncp - 1;
+        if (u <= 0) return;
+        s.band.assign(static_cast<std::size_t>(u) * w, 0.0);
+        for (std::size_t k = 0; k < nd; ++k) {
+            const double* bs = &s.dense_basis[k * w];
+            const int f = s.dense_first[k];
+            for (int l = 0; l <= p; ++l) {
+                const int cl = f + l;
+                if (cl == 0 || cl == last) continue;
+                for (int q = 0; q <= l; ++q) {
+                    const int cq = f + q;
+                    if (cq == 0 || cq == last) continue;
+                    s.band[static_cast<std::size_t>(cl - 1) * w + (l - q)] += bs[l] * bs[q];
+                }
+            }
+        }
+        const double lambda = 1e-9 * std::max(1.0, static_cast<double>(nd) / ncp);
+        for (int j = 0; j < u; ++j) {
+            s.band[static_cast<std::size_t>(j) * w] += 2.0 * lambda;
+            if (j > 0) s.band[static_cast<std::size_t>(j) * w + 1] -= lambda;
+        }
+        factor_band(u, p);
+        const double r0 = s.cr[0], r1 = s.cr[last];
+        for (int round = 0; round < 3; ++round) {
+            s.br.assign(u, 0.0);
+            for (std::size_t k = 0; k < nd; ++k) {
+                const double* bs = &s.dense_basis[k * w];
+                const int f = s.dense_first[k];
+                double rhs = s.target[k];
+                if (f == 0) rhs -= bs[0] * r0;
+                if (f + p == last) rhs -= bs[p] * r1;
+                for (int l = 0; l <= p; ++l) {
+                    const int cl = f + l;
+                    if (cl != 0 && cl != last) s.br[cl - 1] += bs[l] * rhs;
+                }
+            }
+            s.br[0] += lambda * r0;
+            s.br[u - 1] += lambda * r1;
+            solve_band(s.br.data(), u, p);
+            for (int j = 0; j < u; ++j)
+                if (std::isfinite(s.br[j])) s.cr[j + 1] = static_cast<float>(std::clamp(s.br[j], 0.0, 1e30));
+            if (round == 2) break;
+            bool over = false;
+            for (std::size_t k = 0; k < nd; ++k) {
+                const double v = dense_r(k, p) - (allow - s.gap[k]);
+                if (v > 0.0) {
+                    s.target[k] -= v;
+                    over = true;
+                }
+            }
+            if (!over) break;
+        }
+    }
+
+    // Conservative radii (see the header): refits the interior radius control points of the trial
+    // in s.c* to the radius of the samples' tube along the curve, then lowers them until no disc at
+    // the dense curve points sticks out of the tube by more than the allowance; returns the largest
+    // excess (beyond the allowance) left on a disc of positive radius, <= 0 when the trial is
+    // conservative. Uses tparam to find the samples near each point.
+    double make_conservative(std::size_t a, std::size_t b, int p, int ncp) {
+        if (prm.spill_allowance_px < 0.0) return 0.0;
+        const std::size_t m = b - a + 1, total = s.px.size();
+        double poly = 0.0;
+        for (int j = 0; j + 1 < ncp; ++j)
+            poly += std::hypot(static_cast<double>(s.cx[j + 1]) - s.cx[j], static_cast<double>(s.cy[j + 1]) - s.cy[j]);
+        const double want = std::ceil(poly / kDenseSpacing);
+        const std::size_t nd = static_cast<std::size_t>(std::clamp(
+            std::isfinite(want) ? want : 0.0, 4.0 * (ncp - p) + 1.0, 8.0 * static_cast<double>(m) + 16.0));
+        const int w = p + 1;
+        s.gap.resize(nd);
+        s.target.resize(nd);
+        s.dense_basis.resize(nd * w);
+        s.dense_first.resize(nd);
+        // The tube gap at a curve point is the minimum over the sample segments; it is searched
+        // from the previous point's best segment, and from the segment whose parameter range holds
+        // t (the parameters only roughly locate the nearest samples), moving while it improves. Any
+        // segment's tube is a valid container, so a missed minimum only makes the test pessimistic.
+        const std::size_t win = static_cast<std::size_t>(std::clamp(std::ceil(2.0 * prm.tolerance_px) + 2.0, 3.0, 32.0));
+        std::size_t i = 0, best = a;
+        for (std::size_t k = 0; k < nd; ++k) {
+            const double t = static_cast<double>(k) / static_cast<double>(nd - 1);
+            while (i + 1 < m && tparam[i + 1] <= t) ++i;
+            double* bs = &s.dense_basis[k * w];
+            const int f = basis_at(t, ncp, p, bs);
+            s.dense_first[k] = f;
+            double qx = 0.0, qy = 0.0;
+            for (int l = 0; l <= p; ++l) {
+                qx += bs[l] * s.cx[f + l];
+                qy += bs[l] * s.cy[f + l];
+            }
+            const std::size_t g = std::min(a + i, total - 2);
+            double gap = std::numeric_limits<double>::infinity();
+            std::size_t arg = g;
+            for (const std::size_t start : {g, std::min(best, total - 2)}) {
+                double here = segment_gap(qx, qy, start);
+                std::size_t at = start;
+                for (const int dir : {1, -1}) {
+                    for (std::size_t step = 1; step <= win; ++step) {
+                        const std::size_t j = dir > 0 ? at + 1 : at - 1;
+                        if ((dir > 0 && at + 1 > total - 2) || (dir < 0 && at == 0)) break;
+                        const double v = segment_gap(qx, qy, j);
+                        ++s.work;
+                        if (!(v < here)) break;
+                        here = v;
+                        at = j;
+                    }
+                }
+                if (here < gap) {
+                    gap = here;
+                    arg = at;
+                }
+            }
+            best = arg;
+            s.gap[k] = gap;
+            s.target[k] = -gap;
+            s.work += 2;
+        }
+        const double allow = std::max(0.0, prm.spill_allowance_px - kSamplingMargin);
+        fit_radius_to_tube(nd, p, ncp, allow);
+        double residual = 0.0;
+        for (int pass = 0; pass < 3; ++pass) {
+            s.lower.assign(ncp, 0.0);
+            bool any = false;
+            residual = -std::numeric_limits<double>::infinity();
+            for (std::size_t k = 0; k < nd; ++k) {
+                const double* bs = &s.dense_basis[k * w];
+                const int f = s.dense_first[k];
+                const double rt = dense_r(k, p);
+                const double e = rt + s.gap[k] - allow;
+                residual = std::max(residual, std::min(e, rt));
+                if (!(e > 0.0)) continue;
+                // The end points are pinned: the interior points must make up for their weight.
+                double fixed = 0.0;
+                if (f == 0) fixed += bs[0];
+                if (f + p == ncp - 1) fixed += bs[p];
+                const double need = e / std::max(0.1, 1.0 - fixed);
+                for (int l = 0; l <= p; ++l) {
+                    const int j = f + l;
+                    if (j == 0 || j == ncp - 1) continue;
+                    s.lower[j] = std::max(s.lower[j], need);
+                    any = true;
+                }
+            }
+            if (!any || residual <= 0.0) break;
+            for (int j = 1; j + 1 < ncp; ++j)
+                if (s.lower[j] > 0.0) s.cr[j] = static_cast<float>(std::max(0.0, s.cr[j] - s.lower[j]));
+            if (pass == 2) {  // final residual after the last lowering
+                residual = -std::numeric_limits<double>::infinity();
+                for (std::size_t k = 0; k < nd; ++k) {
+                    const double rt = dense_r(k, p);
+                    residual = std::max(residual, std::min(rt + s.gap[k] - allow, rt));
+                }
+            }
+        }
+        return residual;
+    }
+
+    // A trial in s.c* that met the tolerances: make it conservative, then check that it still does
+    // (lower radii may uncover samples).
+    bool conservative(std::size_t a, std::size_t b, int p, int ncp) {
+        if (prm.spill_allowance_px < 0.0) return true;
+        if (make_conservative(a, b, p, ncp) > kExcessSlack) return false;
+        const FitStats st = measure(a, b, p, ncp, false);
+        const double cover = prm.coverage_tolerance_px > 0.0 ? prm.coverage_tolerance_px : prm.tolerance_px;
+        return ok(st) && st.max_coverage_deficit <= cover;
     }
 
     bool ok(const FitStats& st) const {
@@ -336,7 +559,7 @@ struct Fitter {
         const std::size_t m = b - a + 1;
         parametrize(a, b);
         line(a, b);
-        if (m == 2 || ok(measure(a, b, 1, 2, true))) {
+        if (m == 2 || (ok(measure(a, b, 1, 2, true)) && conservative(a, b, 1, 2))) {
             emit(1, s.cx, s.cy, s.cr, 2, m);
             return;
         }
@@ -351,7 +574,7 @@ struct Fitter {
             solve(a, b, p, ncp);
             const FitStats st = measure(a, b, p, ncp, ncp != cap);
             if (ncp == cap) at_cap = st;
-            if (ok(st)) {
+            if (ok(st) && conservative(a, b, p, ncp)) {
                 good = ncp;
                 s.kx = s.cx;
                 s.ky = s.cy;
@@ -492,6 +715,7 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
     for (std::size_t i = 0; i < n; ++i) {
         double best2 = std::numeric_limits<double>::infinity(), best_r = 0.0;
         double best_comb = std::numeric_limits<double>::infinity();
+        double best_deficit = std::numeric_limits<double>::infinity();
         for (const Prepared& pr : curves) {
             const int spans = std::max(1, pr.c.n - pr.c.p);
             const int total = spans * samples_per_span;
@@ -512,6 +736,7 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
                     bt = t;
                 }
                 const double e = std::max(std::sqrt(d) * itol, std::abs(q.r - r[i]) * irtol);
+                best_deficit = std::min(best_deficit, std::sqrt(d) + r[i] - q.r);
                 if (e < cd) {
                     cd = e;
                     ct = t;
@@ -542,6 +767,7 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
             // Distances and radii of the oracle come from spt::evaluate_spline, like the renderer.
             const SplinePoint sp = evaluate_spline(pr.c.p, pr.c.cx, pr.c.cy, pr.c.cr, pr.c.n, pj.t);
             const double d2p = (sp.x - x[i]) * (sp.x - x[i]) + (sp.y - y[i]) * (sp.y - y[i]);
+            best_deficit = std::min(best_deficit, std::sqrt(d2p) + r[i] - sp.r);
             if (d2p < best2) {
                 best2 = d2p;
                 best_r = sp.r;
@@ -554,6 +780,7 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
         }
         st.max_radius_error = std::max(st.max_radius_error, std::abs(best_r - r[i]));
         st.max_combined_error = std::max(st.max_combined_error, best_comb);
+        st.max_coverage_deficit = std::max(st.max_coverage_deficit, best_deficit);
     }
     st.max_position_error = std::sqrt(worst2);
     return st;

@@ -9,6 +9,17 @@
 // largest radius deviation are within tolerance; a branch that still fails at the control-point cap
 // is split at a sample (both pieces contain it, so the rebuilt shape has no gap) and each piece is
 // fitted on its own.
+//
+// Conservative radii: the samples' radii are inscribed, so the shape they describe is the union of
+// their discs along the sample polyline (the "tube": discs with radius interpolated linearly between
+// consecutive samples). A curve that deviates from the samples by up to the tolerances would let
+// its discs poke out of that tube by up to the sum of both tolerances. So every accepted trial is
+// checked at dense curve points t for the excess e(t) = r(t) + min over nearby polyline segments of
+// min_u (|C(t) - P(u)| - rho(u)) (the disc at t lies inside the tube up to e(t)); the interior
+// radius control points whose support holds e > spill_allowance_px are lowered by that amount
+// (clamped at r >= 0), and the trial is accepted only if afterwards every sample is still within
+// the tolerances and covered (its disc reaches at most coverage_tolerance_px beyond the curve's
+// disc at its nearest point) and no disc of positive radius sticks out by more than the allowance.
 #pragma once
 
 #include <cstddef>
@@ -23,6 +34,10 @@ struct FitParams {
     int max_degree = 3;                 // clamped to [1, 3]
     int max_control_points = 12;        // per spline (at least 2; the degree stays below it);
                                         // longer branches are split
+    double spill_allowance_px = 0.2;    // max excess of a curve disc over the samples' tube;
+                                        // negative = no conservative radius pass
+    double coverage_tolerance_px = 0.0; // with the conservative pass: max coverage deficit of a
+                                        // sample (see FitStats); <= 0 means tolerance_px
 };
 
 // Splines in structure-of-arrays form: spline s has degree[s] and control points
@@ -55,6 +70,11 @@ struct FitScratch {
     std::vector<float> cx, cy, cr;      // control points of the current trial
     std::vector<float> kx, ky, kr;      // control points of the best accepted trial
     std::vector<double> d1, d2;         // derivative control points (x, y interleaved)
+    std::vector<double> gap;            // dense curve points: tube gap min(|C - P| - rho) ...
+    std::vector<double> dense_basis;    // ... their basis functions (degree + 1 each) ...
+    std::vector<int> dense_first;       // ... and the index of the first control point they weight
+    std::vector<double> target;         // ... and the radius fitted there
+    std::vector<double> lower;          // per control point: how much its radius must drop
     std::size_t work = 0;               // samples visited by solves and error scans (accumulates)
 };
 
@@ -66,6 +86,9 @@ struct FitStats {
     // point is within both tolerances of every sample (robust where the curve nearly touches itself,
     // so that the nearest point in (x, y) is on another stretch of the curve).
     double max_combined_error = 0.0;
+    // Max over samples of |C_xy - s_xy| + s_r - C_r at the sample's (approximate) nearest curve
+    // point: how far the sample's disc reaches beyond the rebuilt disc there (<= 0: covered).
+    double max_coverage_deficit = 0.0;
     std::size_t worst_sample = 0;     // index of the sample with the largest position error
 };
 
@@ -80,7 +103,8 @@ void fit_branch(const float* x, const float* y, const float* r, std::size_t n, c
 // fitter: every sample is matched to the nearest point of the curves found by dense sampling
 // (`samples_per_span` per knot span) refined by Newton steps; the radius error is taken at that
 // point; the combined error (see FitStats) uses the tolerances of `params`. Meant for tests and
-// diagnostics (cost O(n * total curve samples)).
+// diagnostics (cost O(n * total curve samples)). The coverage deficit is the minimum over the
+// dense curve points and the refined nearest point.
 FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t count, const float* x,
                        const float* y, const float* r, std::size_t n, const FitParams& params = {},
                        int samples_per_span = 32);
