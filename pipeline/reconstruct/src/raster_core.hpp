@@ -83,12 +83,28 @@ inline bool fast_span(double x, double h, double eps, int lo, int hi, int& xl, i
     return true;
 }
 
+// One span [l, r] (inclusive, relative to the bbox) of bbox row j.
+struct RowSpan {
+    std::int32_t j, l, r;
+};
+
+// Slack for the "already covered" test of a disc row: bounds the rounding of the chord
+// half-width sqrt(R2 - dy2) (worst near the disc's top and bottom, ~1e-8 R) and of the
+// disc predicate itself, with a wide margin. The test only ever skips work it can prove
+// redundant; undecided rows take the exact path.
+inline double cover_slack(double x, double R) { return 1e-6 * (1.0 + R) + 1e-12 * std::abs(x); }
+
 // Union of the sample discs within `clip`. Calls emit(y, x_begin, x_end) for every maximal
 // run of covered pixels, rows in ascending order, runs left to right. Returns false if the
 // discs miss the clip entirely.
+//
+// Every bbox row keeps one "current" span; a disc row overlapping or touching it extends it,
+// otherwise the current span is set aside in a list and replaced. At the end the set-aside
+// and current spans are sorted and merged per row. Cost: disc rows + spans log spans, with
+// no per-pixel work. `rows` is scratch (two ints per bbox row).
 template <class Emit>
 bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
-                 std::vector<std::int32_t>& diff, Emit&& emit) {
+                 std::vector<std::int32_t>& rows, Emit&& emit) {
     if (clip.empty()) return false;
     int bx0 = clip.x1, by0 = clip.y1, bx1 = clip.x0 - 1, by1 = clip.y0 - 1;  // inclusive
     for (const SplinePoint& s : samples) {
@@ -103,75 +119,130 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         by1 = std::max(by1, yh);
     }
     if (bx1 < bx0 || by1 < by0) return false;
-    const std::size_t bw = static_cast<std::size_t>(bx1 - bx0 + 1);
-    const std::size_t stride = bw + 1;
     const std::size_t bh = static_cast<std::size_t>(by1 - by0 + 1);
-    // Rows are zeroed lazily when first touched, and untouched rows are skipped, so the cost
-    // is spans + touched rows * width rather than the whole bbox.
-    if (diff.size() < stride * bh + bh) diff.resize(stride * bh + bh);
-    std::int32_t* touched = diff.data() + stride * bh;
-    std::fill_n(touched, bh, 0);
+    constexpr std::int32_t kNone = std::int32_t{1} << 30;
+    rows.resize(2 * bh);
+    std::int32_t* cur_l = rows.data();  // current span per row (empty: l > r)
+    std::int32_t* cur_r = rows.data() + bh;
+    std::fill_n(cur_l, bh, kNone);
+    std::fill_n(cur_r, bh, -kNone);
+    thread_local std::vector<RowSpan> aside;
+    aside.clear();
+    const double fx0 = static_cast<double>(bx0);
     bool any = false;
-    const SplinePoint* prev = nullptr;
-    for (const SplinePoint& s : samples) {
-        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
-        prev = &s;
+    auto visit = [&](const SplinePoint& s) {
         double R, R2;
-        if (!disc_valid(s, R, R2)) continue;
+        if (!disc_valid(s, R, R2)) return;
         int yl, yh;
-        if (!disc_range(s.y, R, by0, by1, yl, yh)) continue;
-        // Chord half-widths of a block of rows at once (vectorizable), then the spans.
+        if (!disc_range(s.y, R, by0, by1, yl, yh)) return;
         const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
+        const double slack = cover_slack(s.x, R);
+        const double xrel = s.x - fx0;  // only for the covered test (slack covers its rounding)
         for (int block = yl; block <= yh; block += kRowBlock) {
             const int m = std::min(kRowBlock, yh - block + 1);
-            double hs[kRowBlock], dys[kRowBlock];
+            const std::int32_t* cl = cur_l + (block - by0);
+            const std::int32_t* cr = cur_r + (block - by0);
+            // Pass 1 (branch-free, vectorizable): which rows can add pixels. A row adds nothing
+            // when every pixel it covers lies strictly inside (l - 1, r + 1) of the row's current
+            // span, tested as chord^2 < g^2 without a square root (g > slack bounds the rounding).
+            double h2s[kRowBlock];
+            unsigned char need[kRowBlock];
             for (int k = 0; k < m; ++k) {
                 const double dy = static_cast<double>(block + k) - s.y;
-                const double dy2 = dy * dy;
-                dys[k] = dy2;
-                hs[k] = std::sqrt(std::max(R2 - dy2, 0.0));
+                const double h2 = R2 - dy * dy;
+                const double g = std::min(xrel - static_cast<double>(cl[k]), static_cast<double>(cr[k]) - xrel) + (1.0 - slack);
+                h2s[k] = h2;
+                need[k] = static_cast<unsigned char>((h2 >= 0.0) & !((g > slack) & (h2 < g * g)));
             }
+            // Pass 2: exact spans of the remaining rows, merged into the current spans.
             for (int k = 0; k < m; ++k) {
-                const double dy2 = dys[k];
+                if (need[k] == 0) continue;
+                const int py = block + k;
+                const double dy = static_cast<double>(py) - s.y;
+                const double dy2 = dy * dy;
                 if (dy2 > R2) continue;
+                const std::size_t j = static_cast<std::size_t>(py - by0);
                 int xl, xr;
-                if (!fast_span(s.x, hs[k], eps, bx0, bx1, xl, xr)) {
+                if (!fast_span(s.x, std::sqrt(std::max(h2s[k], 0.0)), eps, bx0, bx1, xl, xr)) {
                     if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
                 } else if (xl > xr) {
                     continue;
                 }
-                const std::size_t j = static_cast<std::size_t>(block + k - by0);
-                std::int32_t* row = diff.data() + j * stride;
-                if (touched[j] == 0) {
-                    touched[j] = 1;
-                    std::fill_n(row, stride, 0);
-                }
-                ++row[xl - bx0];
-                --row[xr - bx0 + 1];
+                xl -= bx0;
+                xr -= bx0;
                 any = true;
+                std::int32_t& l = cur_l[j];
+                std::int32_t& r = cur_r[j];
+                if (xl <= r + 1 && xr >= l - 1) {
+                    l = std::min(l, xl);
+                    r = std::max(r, xr);
+                } else {
+                    if (l <= r) aside.push_back({static_cast<std::int32_t>(j), l, r});
+                    l = xl;
+                    r = xr;
+                }
             }
         }
+    };
+    const SplinePoint* prev = nullptr;
+    for (const SplinePoint& s : samples) {
+        // A repeat of the previous sample adds nothing.
+        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
+        prev = &s;
+        visit(s);
     }
     if (!any) return false;
+    if (aside.empty()) {
+        for (std::size_t j = 0; j < bh; ++j)
+            if (cur_l[j] <= cur_r[j]) emit(by0 + static_cast<int>(j), bx0 + cur_l[j], bx0 + cur_r[j] + 1);
+        return true;
+    }
+    // Rows with set-aside spans: bucket them by row (counting sort), then sort each row's few
+    // spans by l and merge.
+    thread_local std::vector<std::uint32_t> first;
+    thread_local std::vector<RowSpan> sorted;
+    first.assign(bh + 1, 0);
+    for (const RowSpan& a : aside) ++first[static_cast<std::size_t>(a.j) + 1];
+    for (std::size_t j = 0; j < bh; ++j) first[j + 1] += first[j];
+    sorted.resize(aside.size());
+    {
+        thread_local std::vector<std::uint32_t> fill;
+        fill.assign(first.begin(), first.end() - 1);
+        for (const RowSpan& a : aside) sorted[fill[static_cast<std::size_t>(a.j)]++] = a;
+    }
     for (std::size_t j = 0; j < bh; ++j) {
-        if (touched[j] == 0) continue;
-        const std::int32_t* row = diff.data() + j * stride;
-        std::int32_t sum = 0;
-        std::size_t start = 0;
-        bool in = false;
-        for (std::size_t i = 0; i < bw; ++i) {
-            sum += row[i];
-            const bool now = sum > 0;
-            if (now != in) {
-                if (now) {
-                    start = i;
-                } else {
-                    emit(by0 + static_cast<int>(j), bx0 + static_cast<int>(start), bx0 + static_cast<int>(i));
-                }
-                in = now;
-            }
+        const bool has_cur = cur_l[j] <= cur_r[j];
+        RowSpan* b = sorted.data() + first[j];
+        RowSpan* e = sorted.data() + first[j + 1];
+        if (b == e) {
+            if (has_cur) emit(by0 + static_cast<int>(j), bx0 + cur_l[j], bx0 + cur_r[j] + 1);
+            continue;
         }
-        if (in) emit(by0 + static_cast<int>(j), bx0 + static_cast<int>(start), bx0 + static_cast<int>(bw));
+        std::sort(b, e, [](const RowSpan& u, const RowSpan& v) { return u.l < v.l; });
+        std::int32_t l = b->l, r = b->r;
+        bool cur_done = !has_cur;
+        auto take = [&](std::int32_t sl, std::int32_t sr) {
+            if (sl <= r + 1) {
+                r = std::max(r, sr);
+            } else {
+                emit(by0 + static_cast<int>(j), bx0 + l, bx0 + r + 1);
+                l = sl;
+                r = sr;
+            }
+        };
+        if (!cur_done && cur_l[j] < l) {  // the current span comes first
+            std::swap(l, cur_l[j]);
+            std::swap(r, cur_r[j]);
+        }
+        for (++b; b != e; ++b) {
+            if (!cur_done && cur_l[j] <= b->l) {
+                take(cur_l[j], cur_r[j]);
+                cur_done = true;
+            }
+            take(b->l, b->r);
+        }
+        if (!cur_done) take(cur_l[j], cur_r[j]);
+        emit(by0 + static_cast<int>(j), bx0 + l, bx0 + r + 1);
     }
     return true;
 }

@@ -37,7 +37,7 @@ void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int
     int minx = image_w, maxx = -1, miny = image_h, maxy = -1;
     std::vector<int> run_list;
     const bool any = detail::raster_runs(
-        scratch.samples, PixelRect{0, 0, image_w, image_h}, scratch.diff, [&](int y, int xb, int xe) {
+        scratch.samples, PixelRect{0, 0, image_w, image_h}, scratch.rows, [&](int y, int xb, int xe) {
             run_list.push_back(y);
             run_list.push_back(xb);
             run_list.push_back(xe);
@@ -150,7 +150,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             const std::uint32_t key = level_key(kind, ch.tree.level[n]);
             sc.samples.clear();
             sample_node(ch.splines, n, opt.max_spacing_px, sc.samples);
-            detail::raster_runs(sc.samples, clip, sc.diff, [&](int y, int xb, int xe) {
+            detail::raster_runs(sc.samples, clip, sc.rows, [&](int y, int xb, int xe) {
                 std::uint32_t* row = buf + static_cast<std::size_t>(y - clip.y0) * cw - clip.x0;
                 for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);
             });

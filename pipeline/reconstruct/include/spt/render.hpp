@@ -2,8 +2,8 @@
 //
 // A node's shape is the union of discs (px - x)^2 + (py - y)^2 <= (r + 0.5)^2 over dense
 // samples of its splines (pixel centres at integers; a sample with r + 0.5 < 0 is skipped,
-// non-finite samples are skipped). The union is built with per-row spans accumulated in a
-// difference array over the node's bbox, so the cost is linear in bbox area + spans.
+// non-finite samples are skipped). The union is built from per-row spans (one chord per disc
+// row, merged into a running span per row), so there is no per-pixel work.
 // Every function is deterministic and independent of the thread count.
 #pragma once
 
@@ -62,7 +62,7 @@ struct NodeMask {
 // Reusable buffers (one per thread).
 struct RasterScratch {
     std::vector<SplinePoint> samples;
-    std::vector<std::int32_t> diff;
+    std::vector<std::int32_t> rows;
 };
 
 // Shape of `node` clipped to the image. Throws spt::Error(kExitData) on malformed offsets.
