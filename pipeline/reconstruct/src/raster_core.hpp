@@ -126,6 +126,13 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     std::int32_t* cur_r = rows.data() + bh;
     std::fill_n(cur_l, bh, kNone);
     std::fill_n(cur_r, bh, -kNone);
+    // The same spans as doubles (l - 1, r + 1) for the vectorized covered test.
+    thread_local std::vector<double> limits;
+    limits.resize(2 * bh);
+    double* lim_l = limits.data();
+    double* lim_r = limits.data() + bh;
+    std::fill_n(lim_l, bh, static_cast<double>(kNone));
+    std::fill_n(lim_r, bh, -static_cast<double>(kNone));
     thread_local std::vector<RowSpan> aside;
     aside.clear();
     const double fx0 = static_cast<double>(bx0);
@@ -140,30 +147,30 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         const double xrel = s.x - fx0;  // only for the covered test (slack covers its rounding)
         for (int block = yl; block <= yh; block += kRowBlock) {
             const int m = std::min(kRowBlock, yh - block + 1);
-            const std::int32_t* cl = cur_l + (block - by0);
-            const std::int32_t* cr = cur_r + (block - by0);
+            const double* lo = lim_l + (block - by0);
+            const double* hi = lim_r + (block - by0);
             // Pass 1 (branch-free, vectorizable): which rows can add pixels. A row adds nothing
             // when every pixel it covers lies strictly inside (l - 1, r + 1) of the row's current
             // span, tested as chord^2 < g^2 without a square root (g > slack bounds the rounding).
-            double h2s[kRowBlock];
-            unsigned char need[kRowBlock];
+            // hs[k] = chord^2 of a row that needs the exact path, else -1.
+            double hs[kRowBlock];
             for (int k = 0; k < m; ++k) {
                 const double dy = static_cast<double>(block + k) - s.y;
                 const double h2 = R2 - dy * dy;
-                const double g = std::min(xrel - static_cast<double>(cl[k]), static_cast<double>(cr[k]) - xrel) + (1.0 - slack);
-                h2s[k] = h2;
-                need[k] = static_cast<unsigned char>((h2 >= 0.0) & !((g > slack) & (h2 < g * g)));
+                const double g = std::min(xrel - lo[k], hi[k] - xrel) - slack;
+                const bool covered = (g > slack) & (h2 < g * g);
+                hs[k] = covered ? -1.0 : h2;
             }
             // Pass 2: exact spans of the remaining rows, merged into the current spans.
             for (int k = 0; k < m; ++k) {
-                if (need[k] == 0) continue;
+                if (!(hs[k] >= 0.0)) continue;
                 const int py = block + k;
                 const double dy = static_cast<double>(py) - s.y;
                 const double dy2 = dy * dy;
                 if (dy2 > R2) continue;
                 const std::size_t j = static_cast<std::size_t>(py - by0);
                 int xl, xr;
-                if (!fast_span(s.x, std::sqrt(std::max(h2s[k], 0.0)), eps, bx0, bx1, xl, xr)) {
+                if (!fast_span(s.x, std::sqrt(hs[k]), eps, bx0, bx1, xl, xr)) {
                     if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
                 } else if (xl > xr) {
                     continue;
@@ -181,6 +188,8 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                     l = xl;
                     r = xr;
                 }
+                lim_l[j] = static_cast<double>(l) - 1.0;
+                lim_r[j] = static_cast<double>(r) + 1.0;
             }
         }
     };

@@ -149,7 +149,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
             const std::uint32_t key = level_key(kind, ch.tree.level[n]);
             sc.samples.clear();
-            sample_node(ch.splines, n, opt.max_spacing_px, sc.samples);
+            sample_node(ch.splines, n, opt.max_spacing_px, clip, sc.samples);
             detail::raster_runs(sc.samples, clip, sc.rows, [&](int y, int xb, int xe) {
                 std::uint32_t* row = buf + static_cast<std::size_t>(y - clip.y0) * cw - clip.x0;
                 for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);

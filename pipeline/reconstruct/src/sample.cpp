@@ -208,6 +208,45 @@ void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
     }
 }
 
+namespace {
+
+// True if no disc of the spline with control points [c0, c1) can cover a pixel of `clip`:
+// x, y and r along the spline are convex combinations of the control values, so every disc
+// lies in [min x - R, max x + R] x [min y - R, max y + R] with R = max r + 0.5. Non-finite
+// values never prove anything.
+bool spline_misses(const Splines& sp, std::uint32_t c0, std::uint32_t c1, const PixelRect& clip) {
+    float xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, rmax = -INFINITY;
+    for (std::uint32_t c = c0; c < c1; ++c) {
+        xmin = std::min(xmin, sp.x[c]);
+        xmax = std::max(xmax, sp.x[c]);
+        ymin = std::min(ymin, sp.y[c]);
+        ymax = std::max(ymax, sp.y[c]);
+        rmax = std::max(rmax, sp.r[c]);
+    }
+    const double R = static_cast<double>(rmax) + 0.5;
+    if (!std::isfinite(R) || !std::isfinite(xmin) || !std::isfinite(xmax) || !std::isfinite(ymin) ||
+        !std::isfinite(ymax))
+        return false;
+    if (R < 0.0) return true;  // every disc is skipped
+    // Pixel centres of the clip span [x0, x1 - 1]; one pixel of slack on every side.
+    return static_cast<double>(xmax) + R + 1.0 < clip.x0 || static_cast<double>(xmin) - R - 1.0 > clip.x1 - 1 ||
+           static_cast<double>(ymax) + R + 1.0 < clip.y0 || static_cast<double>(ymin) - R - 1.0 > clip.y1 - 1;
+}
+
+}  // namespace
+
+void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, const PixelRect& clip,
+                 std::vector<SplinePoint>& out) {
+    check_node(sp, node);
+    for (std::uint32_t s = sp.node_spline_offset[node]; s < sp.node_spline_offset[node + 1]; ++s) {
+        const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
+        if (spline_misses(sp, c0, c1, clip)) continue;
+        const int n = static_cast<int>(c1 - c0);
+        sample_spline(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
+                      spline_sample_spacing(sp.r.data() + c0, n, max_spacing_px), out);
+    }
+}
+
 PixelRect intersect(const PixelRect& a, const PixelRect& b) {
     PixelRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
     if (r.empty()) return {};

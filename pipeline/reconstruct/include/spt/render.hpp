@@ -45,6 +45,10 @@ double spline_sample_spacing(const float* cr, int n, double max_spacing_px);
 // All samples of node `node` (its splines in order, each at spline_sample_spacing), appended to `out`.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out);
+// Same, but only the splines whose conservative bbox (control points +- max r + 0.5) can
+// reach a pixel of `clip`: the other splines' discs cover nothing inside it.
+void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
+                 const PixelRect& clip, std::vector<SplinePoint>& out);
 
 // Node shape: pixels of bbox [x0, x0+width) x [y0, y0+height), row-major, 1 = inside.
 // An empty shape has width == height == 0.
