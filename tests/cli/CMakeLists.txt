@@ -1,5 +1,5 @@
 # End-to-end tests of the stage executables (Python + scikit-image as the independent side).
-foreach(group LosslessRoundTrip BadInput Determinism LayerSelection FrontCommand)
+foreach(group LosslessRoundTrip BadInput Determinism LayerSelection FrontCommand RealContainersMatchTheSchemas)
   add_test(NAME cli.${group}
            COMMAND ${CMAKE_COMMAND} -E env SPLINETREE_BIN=${CMAKE_BINARY_DIR}/bin
                    ${SPLINETREE_PYTHON} -m unittest -v test_cli.${group}

@@ -195,6 +195,17 @@ class LayerSelection(Workdir):
         self.assertEqual(levels.tolist(), selected)
 
 
+class RealContainersMatchTheSchemas(Workdir):
+    def test_tree_and_encode_outputs_validate(self):
+        validator = os.path.join(HERE, "..", "format", "validate_inspect.py")
+        schemas = os.path.join(HERE, "..", "..", "schemas")
+        src = os.path.join(HERE, "..", "..", "examples", "figure2.png")
+        st("tree", src, "-o", self.path("t.spt"), "-q")
+        st("encode", src, "-o", self.path("e.spt"), "-q", "--lossless")
+        subprocess.run(["/usr/bin/python3", validator, os.path.join(BIN, "splinetree-inspect"), schemas,
+                        self.path("t.spt"), self.path("e.spt")], check=True)
+
+
 PINNED_CAMERA_LEVELS = None  # filled below from tests/cli/golden_levels.json
 
 
