@@ -106,6 +106,48 @@ void check_spline(int degree, int n) {
                             " control points (need degree 0..3 and more points than the degree)");
 }
 
+// Degree 1 with two control points is a straight segment with a linear radius: uniform
+// parameter steps are uniform arc-length steps, so no arc-length table is needed. Same
+// sample count rule as the general path (length / (0.9 spacing), at least 4), same end
+// points (evaluate_spline at 0 and 1), and the same bisection guard on the spacing.
+void sample_segment(const float* cx, const float* cy, const float* cr, double max_spacing_px,
+                    std::vector<SplinePoint>& out) {
+    const SplinePoint a = evaluate_spline(1, cx, cy, cr, 2, 0.0);
+    const SplinePoint b = evaluate_spline(1, cx, cy, cr, 2, 1.0);
+    const double dx = b.x - a.x, dy = b.y - a.y, dr = b.r - a.r;
+    double steps = std::ceil(std::sqrt(dx * dx + dy * dy) / (0.9 * max_spacing_px));
+    if (!std::isfinite(steps) || steps < 4.0) steps = 4.0;
+    steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
+    const auto m = static_cast<std::size_t>(steps);
+    const double inv = 1.0 / static_cast<double>(m);
+    const double s2 = max_spacing_px * max_spacing_px;
+    std::size_t budget = kMaxSamplesPerSpline - 1;
+    auto at = [&](double t) { return SplinePoint{a.x + t * dx, a.y + t * dy, a.r + t * dr}; };
+    // Emits the samples strictly after ta up to and including tb (bisecting if too far apart).
+    auto refine = [&](auto& self, double ta, const SplinePoint& pa, double tb, const SplinePoint& pb, int depth) -> void {
+        if (budget == 0) return;
+        if (depth < 40 && dist2_xy(pa, pb) > s2) {
+            const double tm = 0.5 * (ta + tb);
+            const SplinePoint pm = at(tm);
+            self(self, ta, pa, tm, pm, depth + 1);
+            self(self, tm, pm, tb, pb, depth + 1);
+            return;
+        }
+        out.push_back(pb);
+        --budget;
+    };
+    out.push_back(a);
+    SplinePoint prev = a;
+    double tprev = 0.0;
+    for (std::size_t i = 1; i <= m; ++i) {
+        const double t = i == m ? 1.0 : static_cast<double>(i) * inv;
+        const SplinePoint p = i == m ? b : at(t);
+        refine(refine, tprev, prev, t, p, 0);
+        prev = p;
+        tprev = t;
+    }
+}
+
 }  // namespace
 
 void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
@@ -115,6 +157,10 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
     if (degree == 0) {
         const int count = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(n), kMaxSamplesPerSpline));
         for (int i = 0; i < count; ++i) out.push_back({cx[i], cy[i], cr[i]});
+        return;
+    }
+    if (degree == 1 && n == 2) {
+        sample_segment(cx, cy, cr, max_spacing_px, out);
         return;
     }
     // Arc-length parameterization from a coarse polyline (8 points per knot span), so the
