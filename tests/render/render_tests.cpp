@@ -414,3 +414,23 @@ TEST(Rasterize, HostileValuesAreSafe) {
         (void)node_bbox(sp, n, 24, 20);
     }
 }
+
+TEST(Rasterize, ThickSplinesMatchNaive) {
+    // Thick, wiggly splines of every degree (the neighbour culling of disc rows matters most
+    // here), plus repeated and nearly coincident control points.
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(0.f, 120.f);
+    Splines sp;
+    const int nodes = 120;
+    for (int n = 0; n < nodes; ++n) {
+        begin_node(sp);
+        const int d = n % 4;
+        const float step = n % 3 == 0 ? 4.f : 25.f;
+        auto cps = test::random_cps(rng, d, u(rng), u(rng), step, n % 5 == 0 ? 0.f : 6.f, n % 2 ? 45.f : 15.f, 2 + n % 6);
+        if (n % 7 == 0 && cps.size() > 2) cps[1] = cps[0];
+        if (n % 11 == 0 && cps.size() > 2) cps[2] = {cps[1].x + 1e-4f, cps[1].y, cps[1].r};
+        add_spline(sp, d, cps);
+        if (n % 4 == 1) add_spline(sp, 1, {{cps.back().x, cps.back().y, cps.back().r}, {u(rng), u(rng), 20.f}});
+    }
+    for (int n = 0; n < nodes; ++n) expect_matches_naive(sp, static_cast<std::uint32_t>(n), 128, 112);
+}
