@@ -464,7 +464,11 @@ struct Fitter {
             const std::size_t g = std::min(a + i, total - 2);
             double gap = std::numeric_limits<double>::infinity();
             std::size_t arg = g;
-            for (const std::size_t start : {g, std::min(best, total - 2)}) {
+            const std::size_t bst = std::min(best, total - 2);
+            const std::size_t nstart = (k == 0 || (g > bst ? g - bst : bst - g) > 1) ? 2 : 1;
+            const std::size_t starts[2] = {bst, g};
+            for (std::size_t si = 0; si < nstart; ++si) {
+                const std::size_t start = starts[si];
                 double here = segment_gap(qx, qy, start);
                 std::size_t at = start;
                 for (const int dir : {1, -1}) {
@@ -568,17 +572,16 @@ struct Fitter {
         const int cap = static_cast<int>(std::min<std::size_t>(
             static_cast<std::size_t>(std::max(prm.max_control_points, p + 1)), m));
         int fail = std::max(2, p);  // largest count known to fail (the line); below p + 1 is invalid
-        int good = 0;  // smallest count known to pass, its points in s.k*
+        int good = 0;  // smallest count known to pass the plain tolerances
         FitStats at_cap;
+        // The search runs on the plain tolerances; the conservative pass (far costlier) is applied
+        // only from its result on (a conservative trial always meets the plain tolerances too).
         const auto attempt = [&](int ncp) {
             solve(a, b, p, ncp);
             const FitStats st = measure(a, b, p, ncp, ncp != cap);
             if (ncp == cap) at_cap = st;
-            if (ok(st) && conservative(a, b, p, ncp)) {
+            if (ok(st)) {
                 good = ncp;
-                s.kx = s.cx;
-                s.ky = s.cy;
-                s.kr = s.cr;
                 return true;
             }
             fail = ncp;
@@ -592,15 +595,44 @@ struct Fitter {
         }
         if (good) {
             while (good - fail > 1) attempt(fail + (good - fail) / 2);
-            // One control point fewer may do with corrected parameters.
-            if (fail > p && fail >= 3 && corrected_fit(a, b, p, fail, 1)) {
-                good = fail;
-                s.kx = s.cx;
-                s.ky = s.cy;
-                s.kr = s.cr;
+            // Conservative search: the plain minimum first, then doubled counts up to the cap, and
+            // bisection below the first count that passes (kept in s.k*). Doubling rather than
+            // stepping by one matches the counts the all-conservative search chose (node IoU).
+            const auto strict = [&](int n) {
+                solve(a, b, p, n);
+                const FitStats st = n == good ? FitStats{} : measure(a, b, p, n, n != cap);
+                if (n == cap && n != good) at_cap = st;
+                if ((n == good || ok(st)) && conservative(a, b, p, n)) {
+                    s.kx = s.cx;
+                    s.ky = s.cy;
+                    s.kr = s.cr;
+                    return true;
+                }
+                return false;
+            };
+            int sfail = good - 1, spass = 0;
+            for (int n = good; spass == 0; n = std::min(cap, 2 * n)) {
+                if (strict(n)) {
+                    spass = n;
+                } else {
+                    sfail = n;
+                    if (n == cap) break;
+                }
             }
-            emit(p, s.kx, s.ky, s.kr, good, m);
-            return;
+            if (spass) {
+                while (spass - sfail > 1) {
+                    const int mid = sfail + (spass - sfail) / 2;
+                    if (strict(mid)) spass = mid; else sfail = mid;
+                }
+                // One control point fewer may do with corrected parameters.
+                if (sfail > p && sfail >= 3 && corrected_fit(a, b, p, sfail, 1)) {
+                    emit(p, s.cx, s.cy, s.cr, sfail, m);
+                    return;
+                }
+                emit(p, s.kx, s.ky, s.kr, spass, m);
+                return;
+            }
+            ncp = cap;
         }
         // Near miss at the cap: corrected parameters may avoid a split.
         if (ncp == cap && cap >= 3 && !ok(at_cap) &&
