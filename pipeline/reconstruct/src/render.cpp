@@ -141,10 +141,24 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     std::vector<RasterScratch> scratch(static_cast<std::size_t>(threads));
     parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { keys[t].assign(npix, 0); });
     const TreeKind kind = ch.kind;
+    // Costly nodes first (control points as the cost estimate), so no thread is left with a
+    // big node at the end. The result is a max over nodes, independent of the order.
+    std::vector<std::uint32_t> order(nodes);
+    if (threads > 1) {
+        const auto& sp = ch.splines;
+        // Malformed offsets cost 0 here; sample_node reports them.
+        auto cost = [&](std::uint32_t n) -> std::uint64_t {
+            const std::uint32_t s0 = sp.node_spline_offset[n], s1 = sp.node_spline_offset[n + 1];
+            if (s0 > s1 || s1 >= sp.spline_cp_offset.size()) return 0;
+            const std::uint32_t c0 = sp.spline_cp_offset[s0], c1 = sp.spline_cp_offset[s1];
+            return c1 > c0 ? c1 - c0 : 0;
+        };
+        std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return cost(a) > cost(b); });
+    }
     parallel_for(
-        nodes.size(), threads,
+        order.size(), threads,
         [&](int worker, std::size_t i) {
-            const std::uint32_t n = nodes[i];
+            const std::uint32_t n = order[i];
             RasterScratch& sc = scratch[static_cast<std::size_t>(worker)];
             std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
             const std::uint32_t key = level_key(kind, ch.tree.level[n]);
@@ -155,7 +169,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
                 for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);
             });
         },
-        8);
+        4);
     const std::uint16_t root = ch.tree.level[0];
     parallel_for(
         chh, threads,
