@@ -25,7 +25,7 @@ with tempfile.TemporaryDirectory() as tmp:
         for layers in LAYERS:
             spt = os.path.join(tmp, "e.spt")
             best = 1e30
-            for _ in range(2):
+            for _ in range(1):
                 t = time.perf_counter()
                 subprocess.run([st, "encode", src, "-o", spt, "--gray", "--layers", str(0 if layers == 255 else layers),
                                 "-q"], check=True)

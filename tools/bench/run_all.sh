@@ -21,11 +21,11 @@ camera=/usr/lib/python3/dist-packages/skimage/data/camera.png
   echo
   echo "## Encode and rebuild of the development images (paper preset)"
   echo
-  "$py" "$here/tools/bench/encode_results.py" "$bin" --preset paper --repeats 3
+  "$py" "$here/tools/bench/encode_results.py" "$bin" --preset paper --repeats 2
   echo
   echo "## Encode and rebuild (compact preset: L = 10, d = 5)"
   echo
-  "$py" "$here/tools/bench/encode_results.py" "$bin" --preset compact --repeats 3
+  "$py" "$here/tools/bench/encode_results.py" "$bin" --preset compact --repeats 2
   echo
   echo "## Encode of camera (paper preset), phases and throughput"
   echo
