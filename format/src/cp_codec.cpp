@@ -19,7 +19,7 @@
 namespace spt {
 namespace {
 
-constexpr int kCpZstdLevel = 19;
+constexpr int kCpZstdLevel = 9;
 
 [[noreturn]] void bad(const std::string& what) { fail(kExitData, what); }
 

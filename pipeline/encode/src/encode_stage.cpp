@@ -24,6 +24,7 @@ EncodeParams encode_preset(const std::string& name) {
         p.skeletonize.saliency = 0.5;
         p.skeletonize.min_fragment = 0.04;
         p.fit.tolerance_diagonal = 0.002;
+        p.fit.spill_allowance_px = -1;  // plain fit: fewer control points, faster
     } else {
         fail(kExitUsage, "unknown preset '" + name + "' (known: paper, compact)");
     }

@@ -12,7 +12,8 @@ nlohmann::json fit_params_json(const FitStageParams& params) {
             {"tolerance_diagonal", params.tolerance_diagonal},
             {"radius_tolerance_px", params.radius_tolerance_px},
             {"max_degree", params.max_degree},
-            {"max_control_points", params.max_control_points}};
+            {"max_control_points", params.max_control_points},
+            {"spill_allowance_px", params.spill_allowance_px}};
 }
 
 FitParams resolve_fit_params(const FitStageParams& params, std::uint32_t width, std::uint32_t height) {
@@ -22,6 +23,7 @@ FitParams resolve_fit_params(const FitStageParams& params, std::uint32_t width, 
     fit.radius_tolerance_px = params.radius_tolerance_px > 0 ? params.radius_tolerance_px : fit.tolerance_px;
     fit.max_degree = params.max_degree;
     fit.max_control_points = params.max_control_points;
+    fit.spill_allowance_px = params.spill_allowance_px;
     return fit;
 }
 

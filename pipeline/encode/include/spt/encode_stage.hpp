@@ -22,7 +22,8 @@ struct EncodeParams {
 //   paper   - the paper's tool: 8-connected max-tree, area filter 0.01% of the image,
 //             sigma 1.0, tolerance 0.002 of the diagonal, every level kept;
 //   compact - SDMD-like, for compression: L = 10 layers with d = 5, sigma 0.5, fragments
-//             below 4% of sqrt(W*H) dropped, tolerance 0.002 of the diagonal.
+//             below 4% of sqrt(W*H) dropped, tolerance 0.002 of the diagonal, plain fit
+//             (no conservative radius pass).
 // Throws spt::Error(64) for an unknown preset name.
 EncodeParams encode_preset(const std::string& name);
 

@@ -17,6 +17,9 @@ inline void add_fit_options(CLI::App& app, FitStageParams& params) {
     app.add_option("--max-degree", params.max_degree, "Highest spline degree")->check(CLI::Range(1, 3))->capture_default_str();
     app.add_option("--max-control-points", params.max_control_points, "Control points per spline before a branch is split")
         ->check(CLI::Range(4, 64))->capture_default_str();
+    app.add_option("--spill-allowance", params.spill_allowance_px,
+                   "Conservative radii: max spill of rebuilt discs past the skeleton (px); negative = off (faster)")
+        ->capture_default_str();
 }
 
 }  // namespace spt

@@ -14,6 +14,10 @@ struct FitStageParams {
     double radius_tolerance_px = 0.0;  // 0 = same as the position tolerance
     int max_degree = 3;
     int max_control_points = 12;
+    // Conservative radii: rebuilt discs may poke out of the skeleton's tube by at most this
+    // (px); negative turns the pass off (faster encode, rebuilt shapes spill by up to ~2x the
+    // tolerances).
+    double spill_allowance_px = 0.2;
 };
 
 nlohmann::json fit_params_json(const FitStageParams& params);
