@@ -1,5 +1,5 @@
 """The paper's Fig. 20 for us: encode time against node count over the development images and
-L in {10, 45, 80, 115, 150, 185, 220, 255} (paper preset, gray), with the paper's published
+L in {10, 45, 80, 115, 150, 185, 220, 255} (paper preset, gray, d = 1 like the paper's tool), with the paper's published
 points (its supplementary CSVs, DESIGN.md §5) drawn beside ours.
 Usage: /usr/bin/python3 tools/bench/fig20.py BIN_DIR OUT.png [OUT.json]"""
 import json, os, subprocess, sys, tempfile, time
@@ -27,7 +27,8 @@ with tempfile.TemporaryDirectory() as tmp:
             best = 1e30
             for _ in range(1):
                 t = time.perf_counter()
-                subprocess.run([st, "encode", src, "-o", spt, "--gray", "--layers", str(0 if layers == 255 else layers),
+                subprocess.run([st, "encode", src, "-o", spt, "--gray", "--interval", "1",
+                                "--layers", str(0 if layers == 255 else layers),
                                 "-q"], check=True)
                 best = min(best, time.perf_counter() - t)
             info = json.loads(subprocess.run([st, "inspect", spt, "--json"], check=True, capture_output=True,
