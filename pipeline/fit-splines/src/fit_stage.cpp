@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "spt/csr.hpp"
 #include "spt/errors.hpp"
 #include "spt/parallel.hpp"
 
@@ -52,13 +53,8 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
         spl.spline_cp_offset.assign(1, 0);
         for (std::size_t node = 0; node < n; ++node) {
             const SplineList& s = per_node[node];
-            for (std::size_t k = 0; k < s.size(); ++k) {
-                spl.degree.push_back(s.degree[k]);
-                spl.spline_cp_offset.push_back(std::uint32_t(spl.x.size() + s.spline_cp_offset[k + 1]));
-            }
-            spl.x.insert(spl.x.end(), s.x.begin(), s.x.end());
-            spl.y.insert(spl.y.end(), s.y.begin(), s.y.end());
-            spl.r.insert(spl.r.end(), s.r.begin(), s.r.end());
+            spl.degree.insert(spl.degree.end(), s.degree.begin(), s.degree.end());
+            append_csr_points(s.spline_cp_offset, s.x, s.y, s.r, spl.spline_cp_offset, spl.x, spl.y, spl.r);
             spl.node_spline_offset[node + 1] = std::uint32_t(spl.degree.size());
         }
         channel.has_splines = true;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "spt/cc_mask.hpp"
+#include "spt/csr.hpp"
 #include "spt/errors.hpp"
 #include "spt/parallel.hpp"
 
@@ -54,11 +55,7 @@ void skeletonize_document(Document& doc, const SkeletonizeParams& params, int th
         skel.branch_point_offset.assign(1, 0);
         for (std::size_t node = 0; node < n; ++node) {
             const BranchList& b = per_node[node];
-            for (std::size_t k = 0; k < b.branch_count(); ++k)
-                skel.branch_point_offset.push_back(std::uint32_t(skel.x.size() + b.branch_point_offset[k + 1]));
-            skel.x.insert(skel.x.end(), b.x.begin(), b.x.end());
-            skel.y.insert(skel.y.end(), b.y.begin(), b.y.end());
-            skel.r.insert(skel.r.end(), b.r.begin(), b.r.end());
+            append_csr_points(b.branch_point_offset, b.x, b.y, b.r, skel.branch_point_offset, skel.x, skel.y, skel.r);
             skel.node_branch_offset[node + 1] = std::uint32_t(skel.branch_point_offset.size() - 1);
         }
         channel.has_skeletons = true;
