@@ -1,130 +1,301 @@
 #include "spt/component_tree.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <new>
+#include <utility>
 
 #include "spt/errors.hpp"
 
 namespace spt {
 namespace {
 
-constexpr std::uint32_t kUnset = std::numeric_limits<std::uint32_t>::max();
-constexpr unsigned kNeighbourShift = 28;  // heap entries: pixel | next-neighbour index << 28
+constexpr unsigned kNeighbourShift = 28;  // queue entries: pixel | next-neighbour index << 28
 constexpr std::uint32_t kPixelMask = (1u << kNeighbourShift) - 1;
 
-// Buckets of pending boundary pixels per key, with a two-level bitmap to find the lowest
-// non-empty key fast for 8- and 16-bit keys alike.
+// Asks for transparent huge pages over the 2 MiB-aligned part of [p, p + bytes): a page fault
+// then maps 2 MiB at once. Only for arrays that get written in full.
+inline void hint_huge_pages(const void* p, std::size_t bytes) {
+    constexpr std::uintptr_t kHuge = std::uintptr_t(1) << 21;
+    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+    const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Reserves a vector's storage with huge pages hinted (before anything is written).
+template <class T>
+void reserve_huge(std::vector<T>& v, std::size_t n) {
+    v.reserve(n);
+    hint_huge_pages(v.data(), n * sizeof(T));
+}
+
+// Uninitialized scratch array. Large ones are mapped directly, so that only the pages actually
+// written cost memory and release gives them back to the system at once (a heap block may
+// stay resident after free).
+template <class T>
+class Buffer {
+public:
+    Buffer() = default;
+    // `huge`: 2 MiB-aligned with huge pages hinted (fewer page faults; written pages are
+    // resident in 2 MiB steps).
+    explicit Buffer(std::size_t n, bool huge = false) {
+        bytes_ = std::max<std::size_t>(n, 1) * sizeof(T);
+        if (bytes_ >= (std::size_t(1) << 20)) {
+            constexpr std::size_t kHuge = std::size_t(1) << 21;
+            if (huge) bytes_ += kHuge;
+            void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+            if (p == MAP_FAILED) throw std::bad_alloc();
+            base_ = p;
+            mapped_ = true;
+            if (huge) {
+                const std::uintptr_t at = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~std::uintptr_t(kHuge - 1);
+                p = reinterpret_cast<void*>(at);
+                hint_huge_pages(p, bytes_ - kHuge);
+            }
+            data_ = static_cast<T*>(p);
+        } else {
+            base_ = ::operator new(bytes_);
+            data_ = static_cast<T*>(base_);
+        }
+    }
+    Buffer(Buffer&& other) noexcept { swap(other); }
+    Buffer& operator=(Buffer&& other) noexcept {
+        Buffer(std::move(other)).swap(*this);
+        return *this;
+    }
+    Buffer(const Buffer&) = delete;
+    Buffer& operator=(const Buffer&) = delete;
+    ~Buffer() { release(); }
+
+    void release() {
+        if (data_ == nullptr) return;
+        if (mapped_)
+            munmap(base_, bytes_);
+        else
+            ::operator delete(base_);
+        data_ = nullptr;
+        base_ = nullptr;
+        bytes_ = 0;
+        mapped_ = false;
+    }
+    T* data() const { return data_; }
+    T& operator[](std::size_t i) const { return data_[i]; }
+
+private:
+    void swap(Buffer& other) noexcept {
+        std::swap(data_, other.data_);
+        std::swap(base_, other.base_);
+        std::swap(bytes_, other.bytes_);
+        std::swap(mapped_, other.mapped_);
+    }
+    T* data_ = nullptr;
+    void* base_ = nullptr;
+    std::size_t bytes_ = 0;
+    bool mapped_ = false;
+};
+
+// Stacks of pending boundary pixels per key in one array partitioned by the key histogram (a
+// pixel is in the queue at most once at a time, as a pending neighbour or parked, so key k never
+// holds more than its pixel count), with a two-level bitmap to find the lowest non-empty key
+// fast for 8- and 16-bit keys alike.
 class BoundaryQueue {
 public:
-    explicit BoundaryQueue(int max_key)
-        : buckets_(std::size_t(max_key) + 1), words_((std::size_t(max_key) + 64) / 64, 0),
-          summary_((words_.size() + 63) / 64, 0) {}
+    BoundaryQueue(int max_key, const std::uint32_t* histogram, std::size_t total)
+        : top_(std::size_t(max_key) + 1), base_(std::size_t(max_key) + 1), entries_(total),
+          words_((std::size_t(max_key) + 64) / 64, 0), summary_((words_.size() + 63) / 64, 0) {
+        std::uint32_t at = 0;
+        for (std::size_t k = 0; k < top_.size(); ++k) {
+            base_[k] = top_[k] = at;
+            at += histogram[k];
+        }
+    }
 
     void push(std::uint16_t key, std::uint32_t entry) {
-        if (buckets_[key].empty()) {
+        if (top_[key] == base_[key]) {
             words_[key >> 6] |= 1ull << (key & 63);
             summary_[key >> 12] |= 1ull << ((key >> 6) & 63);
         }
-        buckets_[key].push_back(entry);
+        entries_[top_[key]++] = entry;
+        ++size_;
     }
-    bool empty() const {
-        for (auto w : summary_)
-            if (w) return false;
-        return true;
-    }
+    bool empty() const { return size_ == 0; }
     // Pops an entry of the lowest key (call only when not empty).
     std::uint32_t pop_lowest() {
         std::size_t s = 0;
         while (summary_[s] == 0) ++s;
         const std::size_t word = s * 64 + std::size_t(__builtin_ctzll(summary_[s]));
         const std::size_t key = word * 64 + std::size_t(__builtin_ctzll(words_[word]));
-        auto& bucket = buckets_[key];
-        const std::uint32_t entry = bucket.back();
-        bucket.pop_back();
-        if (bucket.empty()) {
+        const std::uint32_t entry = entries_[--top_[key]];
+        if (top_[key] == base_[key]) {
             words_[word] &= ~(1ull << (key & 63));
             if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
         }
+        --size_;
         return entry;
     }
 
 private:
-    std::vector<std::vector<std::uint32_t>> buckets_;
+    std::vector<std::uint32_t> top_, base_;
+    Buffer<std::uint32_t> entries_;
     std::vector<std::uint64_t> words_, summary_;
+    std::size_t size_ = 0;
 };
 
-struct Flooded {
-    std::vector<std::uint32_t> parent;  // per node, in creation order; root's is itself
-    std::vector<std::uint16_t> key;
+// Per node in creation order (numbered from 1), the attributes of its full CC; the bbox in
+// padded coordinates with x1, y1 the largest coordinate inside. Few arrays, each on huge pages
+// (the nodes are visited in random order afterwards; each array wastes at most one partly
+// written huge page).
+struct Size {
+    std::uint32_t area, perimeter;
 };
+struct Box {
+    std::uint32_t x0, y0, x1, y1;
+};
+struct Flooded {
+    std::uint32_t count = 0;
+    std::uint32_t root = 0;
+    Buffer<std::uint32_t> parent;
+    Buffer<std::uint16_t> key;
+    Buffer<Size> size;
+    Buffer<Box> box;
+};
+
+// An open component on the flooding stack with the attributes gathered so far.
+struct Open {
+    std::uint32_t node;
+    std::uint16_t key;
+    std::uint32_t area;
+    std::uint32_t x0, y0, x1, y1;
+    std::int32_t perimeter;
+};
+
+inline Open open_node(std::uint32_t node, std::uint16_t key) {
+    return {node, key, 0, std::numeric_limits<std::uint32_t>::max(), std::numeric_limits<std::uint32_t>::max(), 0, 0,
+            0};
+}
+
+inline void absorb(Open& into, const Open& child) {
+    into.area += child.area;
+    into.x0 = std::min(into.x0, child.x0);
+    into.y0 = std::min(into.y0, child.y0);
+    into.x1 = std::max(into.x1, child.x1);
+    into.y1 = std::max(into.y1, child.y1);
+    into.perimeter += child.perimeter;
+}
 
 // Non-recursive flooding (in the style of Nister and Stewenius' linear-time MSER): descend
 // to a regional minimum of the key, then grow components upwards through a bucket queue. The
 // image is visited in a spatially coherent order, which keeps the working set in cache (a
 // level-sorted union-find touches the image at random). Builds the tree of lower level sets
-// of `key`; pixel_node gets each pixel's node in creation order.
+// of `key`; pixel_node (padded) gets each pixel's node in creation order. Each pixel is
+// assigned its node exactly once, when its neighbours are all seen: its area, bbox and
+// perimeter share go to the open component then, and a closed component hands its totals on
+// to its parent, so no attribute pass over the image is needed.
 template <int Connectivity>
 Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std::uint32_t height, int max_key,
               std::vector<std::uint32_t>& pixel_node) {
-    // Work on a copy padded by one pixel on every side whose border is marked as reached:
-    // neighbours then need neither bounds checks nor coordinates (no division per pixel).
+    // Work on a copy padded by one pixel on every side: neighbours then need neither bounds
+    // checks nor coordinates. pixel_node doubles as the reached flag (0 = not reached yet; the
+    // border is marked reached). The border's key is the highest one, so that it counts as
+    // outside every CC in the perimeter deltas, except for the root's (fixed at the end).
     const std::uint32_t pw = width + 2;
     const std::size_t padded = std::size_t(pw) * (height + 2);
-    std::vector<std::uint16_t> pkey(padded, 0);
-    std::vector<std::uint8_t> reached(padded, 1);
+    const std::size_t n = std::size_t(width) * height;
+    const std::uint16_t border_key = std::uint16_t(max_key);
+    constexpr std::uint32_t kReached = std::numeric_limits<std::uint32_t>::max();
+    Buffer<std::uint16_t> pkey(padded, true);
+    pixel_node.clear();
+    reserve_huge(pixel_node, padded);
+    pixel_node.resize(padded, 0);
+    std::uint32_t* pn = pixel_node.data();
+    std::vector<std::uint32_t> histogram(std::size_t(max_key) + 1, 0);
+    std::fill_n(pkey.data(), pw, border_key);
+    std::fill_n(pkey.data() + padded - pw, pw, border_key);
+    std::fill_n(pn, pw, kReached);
+    std::fill_n(pn + padded - pw, pw, kReached);
     for (std::uint32_t y = 0; y < height; ++y) {
         const std::size_t row = std::size_t(y + 1) * pw + 1;
         const std::uint16_t* src = levels + std::size_t(y) * width;
         std::uint16_t* dst = pkey.data() + row;
+        dst[-1] = dst[width] = border_key;
+        pn[row - 1] = pn[row + width] = kReached;
         if (invert)
             for (std::uint32_t x = 0; x < width; ++x) dst[x] = std::uint16_t(max_key - src[x]);
         else
             std::copy(src, src + width, dst);
-        std::fill(reached.begin() + std::ptrdiff_t(row), reached.begin() + std::ptrdiff_t(row + width), 0);
+        for (std::uint32_t x = 0; x < width; ++x) ++histogram[dst[x]];
     }
-    pixel_node.assign(padded, 0);
     const std::int32_t w = std::int32_t(pw);
     constexpr int kCount = Connectivity;
     const std::int32_t offset[8] = {1, w, -1, -w, w + 1, w - 1, -w - 1, -w + 1};
+    // Row of a padded index without a division: floor(p * m / 2^s), exact for p < 2^28.
+    const unsigned shift = 29 + unsigned(std::bit_width(pw - 1));
+    const std::uint64_t magic = ((std::uint64_t(1) << shift) + pw - 1) / pw;
 
     Flooded out;
-    BoundaryQueue queue(max_key);
-    struct Open {
-        std::uint32_t node;
-        std::uint16_t key;
+    out.parent = Buffer<std::uint32_t>(n + 1, true);
+    out.key = Buffer<std::uint16_t>(n + 1, true);
+    out.size = Buffer<Size>(n + 1, true);
+    out.box = Buffer<Box>(n + 1, true);
+    std::uint32_t count = 0;
+    auto new_id = [&] { return ++count; };
+    auto close = [&](const Open& c, std::uint32_t parent) {
+        out.parent[c.node] = parent;
+        out.key[c.node] = c.key;
+        out.size[c.node] = {c.area, std::uint32_t(c.perimeter)};
+        out.box[c.node] = {c.x0, c.y0, c.x1, c.y1};
     };
+
+    BoundaryQueue queue(max_key, histogram.data(), n);
     std::vector<Open> stack;
-    auto new_node = [&](std::uint16_t k) {
-        out.key.push_back(k);
-        out.parent.push_back(kUnset);
-        return std::uint32_t(out.key.size() - 1);
-    };
+    stack.reserve(std::size_t(max_key) + 2);  // keys strictly increase down the stack
 
     std::uint32_t p = pw + 1;  // pixel (0, 0)
     int next = 0;
-    reached[p] = 1;
-    stack.push_back({new_node(pkey[p]), pkey[p]});
+    pn[p] = kReached;
+    stack.push_back(open_node(new_id(), pkey[p]));
     for (;;) {
         bool descended = false;
         const std::uint16_t kp = pkey[p];
         for (; next < kCount; ++next) {
             const std::uint32_t q = std::uint32_t(std::int32_t(p) + offset[next]);
-            if (reached[q]) continue;
-            reached[q] = 1;
-            if (pkey[q] < kp) {
+            if (pn[q] != 0) continue;
+            pn[q] = kReached;
+            const std::uint16_t kq = pkey[q];
+            if (kq < kp) {
                 // A lower neighbour: park p (resuming after this neighbour) and go down first.
                 queue.push(kp, p | std::uint32_t(next + 1) << kNeighbourShift);
                 p = q;
                 next = 0;
-                stack.push_back({new_node(pkey[q]), pkey[q]});
+                stack.push_back(open_node(new_id(), kq));
                 descended = true;
                 break;
             }
-            queue.push(pkey[q], q);
+            queue.push(kq, q);
         }
         if (descended) continue;
-        pixel_node[p] = stack.back().node;
+        {
+            Open& top = stack.back();
+            pn[p] = top.node;
+            const std::uint32_t y = std::uint32_t((std::uint64_t(p) * magic) >> shift);
+            const std::uint32_t x = p - y * pw;
+            ++top.area;
+            top.x0 = std::min(top.x0, x);
+            top.x1 = std::max(top.x1, x);
+            top.y0 = std::min(top.y0, y);
+            top.y1 = std::max(top.y1, y);
+            // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p (higher
+            // key, or the border), -1 once it has joined them (lower key); equal keys share a
+            // node and cancel out. Summed over a CC, this is its perimeter.
+            const std::uint16_t a = pkey[p + 1], b = pkey[p - 1], c = pkey[p + pw], d = pkey[p - pw];
+            top.perimeter += (int(a > kp) - int(a < kp)) + (int(b > kp) - int(b < kp)) +
+                             (int(c > kp) - int(c < kp)) + (int(d > kp) - int(d < kp));
+        }
         if (queue.empty()) break;
         const std::uint32_t entry = queue.pop_lowest();
         p = entry & kPixelMask;
@@ -136,22 +307,27 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
             const Open top = stack.back();
             stack.pop_back();
             if (stack.empty() || k < stack.back().key) {
-                const std::uint32_t id = new_node(k);
-                out.parent[top.node] = id;
-                stack.push_back({id, k});
+                const std::uint32_t id = new_id();
+                close(top, id);
+                Open up = top;
+                up.node = id;
+                up.key = k;
+                stack.push_back(up);
                 break;
             }
-            out.parent[top.node] = stack.back().node;
+            close(top, stack.back().node);
+            absorb(stack.back(), top);
         }
     }
-    for (std::size_t i = stack.size(); i-- > 1;) out.parent[stack[i].node] = stack[i - 1].node;
-    out.parent[stack[0].node] = stack[0].node;
-    // Drop the padding in place (every row moves towards the front).
-    for (std::uint32_t y = 0; y < height; ++y)
-        std::copy_n(pixel_node.begin() + std::ptrdiff_t(std::size_t(y + 1) * pw + 1), width,
-                    pixel_node.begin() + std::ptrdiff_t(std::size_t(y) * width));
-    pixel_node.resize(std::size_t(width) * height);
-    pixel_node.shrink_to_fit();
+    for (std::size_t i = stack.size(); i-- > 1;) {
+        close(stack[i], stack[i - 1].node);
+        absorb(stack[i - 1], stack[i]);
+    }
+    close(stack[0], stack[0].node);
+    out.count = count;
+    out.root = stack[0].node;
+    // The border pixels of the root's level were counted as inside; the image's perimeter is known.
+    out.size[out.root].perimeter = 2 * (width + height);
     return out;
 }
 
@@ -171,73 +347,71 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     if ((std::size_t(width) + 2) * (std::size_t(height) + 2) > kPixelMask)
         fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
     std::vector<std::uint32_t> pixel_node;
-    const Flooded flooded = connectivity == 4 ? flood<4>(levels, invert, width, height, max_value, pixel_node)
-                                              : flood<8>(levels, invert, width, height, max_value, pixel_node);
+    Flooded f = connectivity == 4 ? flood<4>(levels, invert, width, height, max_value, pixel_node)
+                                  : flood<8>(levels, invert, width, height, max_value, pixel_node);
 
     // Renumber by descending key (creation order among equals), so that every parent precedes
     // its children (a parent's key is strictly higher): ascending level for a max-tree.
-    const std::uint32_t count = std::uint32_t(flooded.key.size());
-    std::vector<std::uint32_t> rank(count);
+    const std::uint32_t count = f.count;
+    Buffer<std::uint32_t> rank(std::size_t(count) + 1);
+    Buffer<std::uint32_t> order(count);
     {
         std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
-        for (auto k : flooded.key) ++start[std::size_t(max_value - k) + 1];
+        for (std::uint32_t i = 1; i <= count; ++i) ++start[std::size_t(max_value - f.key[i]) + 1];
         for (int v = 0; v <= max_value; ++v) start[v + 1] += start[v];
-        for (std::uint32_t i = 0; i < count; ++i) rank[i] = start[max_value - flooded.key[i]]++;
-    }
-    NodeArrays& t = result.nodes;
-    t.parent.assign(count, 0);
-    t.level.assign(count, 0);
-    for (std::uint32_t i = 0; i < count; ++i) {
-        const std::uint32_t r = rank[i];
-        t.parent[r] = rank[flooded.parent[i]];
-        t.level[r] = std::uint16_t(kind == TreeKind::Max ? max_value - flooded.key[i] : flooded.key[i]);
-    }
-    for (auto& node : pixel_node) node = rank[node];
-
-    t.area.assign(count, 0);
-    t.x0.assign(count, width);
-    t.y0.assign(count, height);
-    t.x1.assign(count, 0);
-    t.y1.assign(count, 0);
-    std::vector<std::int64_t> perimeter(count, 0);
-    for (std::uint32_t y = 0; y < height; ++y) {
-        const std::size_t row = std::size_t(y) * width;
-        for (std::uint32_t x = 0; x < width; ++x) {
-            const std::size_t p = row + x;
-            const std::uint32_t node = pixel_node[p];
-            ++t.area[node];
-            t.x0[node] = std::min(t.x0[node], x);
-            t.x1[node] = std::max(t.x1[node], x + 1);
-            t.y0[node] = std::min(t.y0[node], y);
-            t.y1[node] = std::max(t.y1[node], y + 1);
-            // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p (higher
-            // key, or off the image), -1 once it has joined them (lower key); equal keys share a
-            // node and cancel out. Summed over a CC, this is its perimeter.
-            const int k = levels[p];
-            auto edge = [&](std::size_t q) {
-                const int d = invert ? k - levels[q] : levels[q] - k;  // > 0: q has the higher key
-                return d > 0 ? 1 : (d < 0 ? -1 : 0);
-            };
-            int delta = 0;
-            delta += x == 0 ? 1 : edge(p - 1);
-            delta += x + 1 == width ? 1 : edge(p + 1);
-            delta += y == 0 ? 1 : edge(p - width);
-            delta += y + 1 == height ? 1 : edge(p + width);
-            perimeter[node] += delta;
+        for (std::uint32_t i = 1; i <= count; ++i) {
+            const std::uint32_t r = start[max_value - f.key[i]]++;
+            rank[i] = r;
+            order[r] = i;
         }
     }
-    for (std::uint32_t i = count; i-- > 1;) {
-        const std::uint32_t up = t.parent[i];
-        t.area[up] += t.area[i];
-        t.x0[up] = std::min(t.x0[up], t.x0[i]);
-        t.y0[up] = std::min(t.y0[up], t.y0[i]);
-        t.x1[up] = std::max(t.x1[up], t.x1[i]);
-        t.y1[up] = std::max(t.y1[up], t.y1[i]);
-        perimeter[up] += perimeter[i];
+    // Drop the padding and renumber in one pass (every row moves towards the front).
+    {
+        const std::uint32_t pw = width + 2;
+        std::uint32_t* pn = pixel_node.data();
+        for (std::uint32_t y = 0; y < height; ++y) {
+            const std::uint32_t* src = pn + std::size_t(y + 1) * pw + 1;
+            std::uint32_t* dst = pn + std::size_t(y) * width;
+            for (std::uint32_t x = 0; x < width; ++x) dst[x] = rank[src[x]];
+        }
+        pixel_node.resize(n);
     }
-    t.perimeter.assign(perimeter.begin(), perimeter.end());
-    t.depth.assign(count, 0);
-    for (std::uint32_t i = 1; i < count; ++i) t.depth[i] = t.depth[t.parent[i]] + 1;
+    NodeArrays& t = result.nodes;
+    reserve_huge(t.parent, count);
+    for (std::uint32_t r = 0; r < count; ++r) t.parent.push_back(rank[f.parent[order[r]]]);
+    f.parent.release();
+    rank.release();
+    reserve_huge(t.level, count);
+    for (std::uint32_t r = 0; r < count; ++r) {
+        const int k = f.key[order[r]];
+        t.level.push_back(std::uint16_t(kind == TreeKind::Max ? max_value - k : k));
+    }
+    f.key.release();
+    reserve_huge(t.area, count);
+    reserve_huge(t.perimeter, count);
+    for (std::uint32_t r = 0; r < count; ++r) {
+        const Size z = f.size[order[r]];
+        t.area.push_back(z.area);
+        t.perimeter.push_back(z.perimeter);
+    }
+    f.size.release();
+    // Padded coordinates: x0 - 1 is the first column, x1 (the last padded column) one past the last.
+    reserve_huge(t.x0, count);
+    reserve_huge(t.y0, count);
+    reserve_huge(t.x1, count);
+    reserve_huge(t.y1, count);
+    for (std::uint32_t r = 0; r < count; ++r) {
+        const Box z = f.box[order[r]];
+        t.x0.push_back(z.x0 - 1);
+        t.y0.push_back(z.y0 - 1);
+        t.x1.push_back(z.x1);
+        t.y1.push_back(z.y1);
+    }
+    f.box.release();
+    order.release();
+    reserve_huge(t.depth, count);
+    t.depth.push_back(0);
+    for (std::uint32_t i = 1; i < count; ++i) t.depth.push_back(t.depth[t.parent[i]] + 1);
     build_children(t);
     result.pixel_node = std::move(pixel_node);
     return result;
