@@ -63,10 +63,13 @@ void check_well_formed(const spt::SplineList& l, const Samples& s) {
         const auto p0 = eval(l, 0, 0.0), p1 = eval(l, l.size() - 1, 1.0);
         EXPECT_EQ(static_cast<float>(p0.x), s.x.front());
         EXPECT_EQ(static_cast<float>(p0.y), s.y.front());
-        EXPECT_EQ(static_cast<float>(p0.r), s.r.front());
+        // Radii at the branch ends may be lowered a little by the conservative pass.
+        EXPECT_LE(static_cast<float>(p0.r), s.r.front());
+        EXPECT_GE(static_cast<float>(p0.r), 0.75f * s.r.front() - 1e-4f);
         EXPECT_EQ(static_cast<float>(p1.x), s.x.back());
         EXPECT_EQ(static_cast<float>(p1.y), s.y.back());
-        EXPECT_EQ(static_cast<float>(p1.r), s.r.back());
+        EXPECT_LE(static_cast<float>(p1.r), s.r.back());
+        EXPECT_GE(static_cast<float>(p1.r), 0.75f * s.r.back() - 1e-4f);
     }
 }
 

@@ -288,7 +288,8 @@ struct Fitter {
 
     // Errors of the trial spline in s.c* against samples [a, b]. With early_exit, stops at the
     // first sample beyond a tolerance (the result then only tells pass/fail).
-    FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit, bool record = false) {
+    FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit, bool record = false,
+                     double cover = std::numeric_limits<double>::infinity()) {
         if (record) s.tp.resize(b - a + 1);
         CurveView c;
         c.p = p;
@@ -317,8 +318,9 @@ struct Fitter {
                 st.worst_sample = i;
             }
             st.max_radius_error = std::max(st.max_radius_error, er);
-            st.max_coverage_deficit = std::max(st.max_coverage_deficit, std::sqrt(d2) + s.pr[a + i] - pj.r);
-            if (early_exit && (d2 > tol2 || er > prm.radius_tolerance_px)) {
+            const double deficit = std::sqrt(d2) + s.pr[a + i] - pj.r;
+            st.max_coverage_deficit = std::max(st.max_coverage_deficit, deficit);
+            if (early_exit && (d2 > tol2 || er > prm.radius_tolerance_px || !(deficit <= cover))) {
                 st.max_position_error = std::sqrt(worst2);
                 return st;
             }
@@ -352,11 +354,19 @@ struct Fitter {
         return std::sqrt(du * du + h * h) - (r0 + k * u);
     }
 
-    static constexpr double kDenseSpacing = 0.2;   // px between the curve points checked for excess
+    static constexpr double kDenseSpacing = 0.3;   // px between the curve points checked for excess
     // The excess may peak between the checked points (the tube of jagged samples has notches):
     // they are held to the allowance minus this.
-    static constexpr double kSamplingMargin = 0.02;
+    static constexpr double kSamplingMargin = 0.04;
     static constexpr double kExcessSlack = 0.02;   // px of excess left over that still passes
+    // Most failing checks had their excess where the pinned end control points carry most of the
+    // weight (the interior points cannot make up for it). There the radius of a branch end (not of
+    // a split point inside the branch, which the neighbouring piece shares exactly) is lowered too,
+    // by at most kEndDrop of the sample's radius; its position stays the sample's, so branches
+    // meeting at a junction still meet.
+    static constexpr double kEndWeight = 0.5;
+    static constexpr double kEndDrop = 0.25;
+    static constexpr int kRounds = 2;              // least-squares refits of the radii to the tube
 
     // Radius of the trial at dense point k.
     double dense_r(std::size_t k, int p) const {
@@ -394,7 +404,7 @@ struct Fitter {
         }
         factor_band(u, p);
         const double r0 = s.cr[0], r1 = s.cr[last];
-        for (int round = 0; round < 3; ++round) {
+        for (int round = 0; round < kRounds; ++round) {
             s.br.assign(u, 0.0);
             for (std::size_t k = 0; k < nd; ++k) {
                 const double* bs = &s.dense_basis[k * w];
@@ -412,7 +422,7 @@ struct Fitter {
             solve_band(s.br.data(), u, p);
             for (int j = 0; j < u; ++j)
                 if (std::isfinite(s.br[j])) s.cr[j + 1] = static_cast<float>(std::clamp(s.br[j], 0.0, 1e30));
-            if (round == 2) break;
+            if (round == kRounds - 1) break;
             bool over = false;
             for (std::size_t k = 0; k < nd; ++k) {
                 const double v = dense_r(k, p) - (allow - s.gap[k]);
@@ -506,14 +516,14 @@ struct Fitter {
                 const double e = rt + s.gap[k] - allow;
                 residual = std::max(residual, std::min(e, rt));
                 if (!(e > 0.0)) continue;
-                // The end points are pinned: the interior points must make up for their weight.
                 double fixed = 0.0;
                 if (f == 0) fixed += bs[0];
                 if (f + p == ncp - 1) fixed += bs[p];
-                const double need = e / std::max(0.1, 1.0 - fixed);
+                const bool ends = fixed > kEndWeight && ((f == 0 && a == 0) || (f + p == ncp - 1 && b + 1 == total));
+                const double need = ends ? e : e / std::max(0.1, 1.0 - fixed);
                 for (int l = 0; l <= p; ++l) {
                     const int j = f + l;
-                    if (j == 0 || j == ncp - 1) continue;
+                    if ((j == 0 && !(ends && a == 0)) || (j == ncp - 1 && !(ends && b + 1 == total))) continue;
                     s.lower[j] = std::max(s.lower[j], need);
                     any = true;
                 }
@@ -521,6 +531,10 @@ struct Fitter {
             if (!any || residual <= 0.0) break;
             for (int j = 1; j + 1 < ncp; ++j)
                 if (s.lower[j] > 0.0) s.cr[j] = static_cast<float>(std::max(0.0, s.cr[j] - s.lower[j]));
+            for (const int j : {0, ncp - 1}) {  // non-zero only at branch ends
+                const double floor_r = (1.0 - kEndDrop) * (j == 0 ? s.pr[a] : s.pr[b]);
+                if (s.lower[j] > 0.0) s.cr[j] = static_cast<float>(std::max(floor_r, s.cr[j] - s.lower[j]));
+            }
             if (pass == 2) {  // final residual after the last lowering
                 residual = -std::numeric_limits<double>::infinity();
                 for (std::size_t k = 0; k < nd; ++k) {
@@ -537,8 +551,8 @@ struct Fitter {
     bool conservative(std::size_t a, std::size_t b, int p, int ncp) {
         if (prm.spill_allowance_px < 0.0) return true;
         if (make_conservative(a, b, p, ncp) > kExcessSlack) return false;
-        const FitStats st = measure(a, b, p, ncp, false);
         const double cover = prm.coverage_tolerance_px > 0.0 ? prm.coverage_tolerance_px : prm.tolerance_px;
+        const FitStats st = measure(a, b, p, ncp, true, false, cover);
         return ok(st) && st.max_coverage_deficit <= cover;
     }
 
