@@ -124,14 +124,18 @@ public:
         ++size_;
     }
     bool empty() const { return size_ == 0; }
-    // Pops an entry of the lowest key (call only when not empty).
-    std::uint32_t pop_lowest() {
+    // Pops an entry of the lowest key (call only when not empty). `following`: the entry below
+    // it in its bucket, likely the one popped next (to prefetch its pixel), or the popped one.
+    std::uint32_t pop_lowest(std::uint32_t& following) {
         std::size_t s = 0;
         while (summary_[s] == 0) ++s;
         const std::size_t word = s * 64 + std::size_t(__builtin_ctzll(summary_[s]));
         const std::size_t key = word * 64 + std::size_t(__builtin_ctzll(words_[word]));
         const std::uint32_t entry = entries_[--top_[key]];
-        if (top_[key] == base_[key]) {
+        following = entry;
+        if (top_[key] != base_[key]) {
+            following = entries_[top_[key] - 1];
+        } else {
             words_[word] &= ~(1ull << (key & 63));
             if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
         }
@@ -196,17 +200,20 @@ inline void absorb(Open& into, const Open& child) {
 // assigned its node exactly once, when its neighbours are all seen: its area, bbox and
 // perimeter share go to the open component then, and a closed component hands its totals on
 // to its parent, so no attribute pass over the image is needed.
-template <int Connectivity>
+template <int Connectivity, bool Packed>
 Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std::uint32_t height, int max_key,
               std::vector<std::uint32_t>& pixel_node) {
     // Work on a copy padded by one pixel on every side: neighbours then need neither bounds
-    // checks nor coordinates. pixel_node doubles as the reached flag (0 = not reached yet; the
-    // border is marked reached). The border's key is the highest one, so that it counts as
+    // checks nor coordinates. The reached flag: for 8-bit keys (Packed) bit 8 of pkey, read
+    // with the key at no extra cost; otherwise pixel_node (0 = not reached yet). The border is
+    // marked reached. The border's key is the highest one, so that it counts as
     // outside every CC in the perimeter deltas, except for the root's (fixed at the end).
     const std::uint32_t pw = width + 2;
     const std::size_t padded = std::size_t(pw) * (height + 2);
     const std::size_t n = std::size_t(width) * height;
-    const std::uint16_t border_key = std::uint16_t(max_key);
+    constexpr std::uint16_t kFlag = Packed ? 0x100 : 0;
+    constexpr std::uint16_t kMask = Packed ? 0xff : 0xffff;
+    const std::uint16_t border_key = std::uint16_t(max_key | kFlag);
     constexpr std::uint32_t kReached = std::numeric_limits<std::uint32_t>::max();
     Buffer<std::uint16_t> pkey(padded, true);
     pixel_node.clear();
@@ -257,16 +264,24 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
 
     std::uint32_t p = pw + 1;  // pixel (0, 0)
     int next = 0;
-    pn[p] = kReached;
-    stack.push_back(open_node(new_id(), pkey[p]));
+    if (Packed)
+        pkey[p] |= kFlag;
+    else
+        pn[p] = kReached;
+    stack.push_back(open_node(new_id(), pkey[p] & kMask));
     for (;;) {
         bool descended = false;
-        const std::uint16_t kp = pkey[p];
+        const std::uint16_t kp = pkey[p] & kMask;
         for (; next < kCount; ++next) {
             const std::uint32_t q = std::uint32_t(std::int32_t(p) + offset[next]);
-            if (pn[q] != 0) continue;
-            pn[q] = kReached;
-            const std::uint16_t kq = pkey[q];
+            std::uint16_t kq = pkey[q];
+            if (Packed) {
+                if (kq & kFlag) continue;
+                pkey[q] = kq | kFlag;
+            } else {
+                if (pn[q] != 0) continue;
+                pn[q] = kReached;
+            }
             if (kq < kp) {
                 // A lower neighbour: park p (resuming after this neighbour) and go down first.
                 queue.push(kp, p | std::uint32_t(next + 1) << kNeighbourShift);
@@ -292,15 +307,24 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
             // Each 4-neighbour edge: +1 while the neighbour is outside the CCs holding p (higher
             // key, or the border), -1 once it has joined them (lower key); equal keys share a
             // node and cancel out. Summed over a CC, this is its perimeter.
-            const std::uint16_t a = pkey[p + 1], b = pkey[p - 1], c = pkey[p + pw], d = pkey[p - pw];
+            const std::uint16_t a = pkey[p + 1] & kMask, b = pkey[p - 1] & kMask, c = pkey[p + pw] & kMask,
+                                d = pkey[p - pw] & kMask;
             top.perimeter += (int(a > kp) - int(a < kp)) + (int(b > kp) - int(b < kp)) +
                              (int(c > kp) - int(c < kp)) + (int(d > kp) - int(d < kp));
         }
         if (queue.empty()) break;
-        const std::uint32_t entry = queue.pop_lowest();
+        std::uint32_t following = 0;
+        const std::uint32_t entry = queue.pop_lowest(following);
+        {
+            const std::uint32_t f = following & kPixelMask;
+            __builtin_prefetch(pkey.data() + f - pw, 1);
+            __builtin_prefetch(pkey.data() + f, 1);
+            __builtin_prefetch(pkey.data() + f + pw, 1);
+            __builtin_prefetch(pn + f, 1);
+        }
         p = entry & kPixelMask;
         next = int(entry >> kNeighbourShift);
-        const std::uint16_t k = pkey[p];
+        const std::uint16_t k = pkey[p] & kMask;
         // Close every open component below k: each either merges into the one beneath it or
         // gets a new parent node at level k.
         while (stack.back().key < k) {
@@ -347,14 +371,17 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     if ((std::size_t(width) + 2) * (std::size_t(height) + 2) > kPixelMask)
         fail(kExitData, "image too large for the tree builder (at most 2^28 pixels)");
     std::vector<std::uint32_t> pixel_node;
-    Flooded f = connectivity == 4 ? flood<4>(levels, invert, width, height, max_value, pixel_node)
-                                  : flood<8>(levels, invert, width, height, max_value, pixel_node);
+    Flooded f = bit_depth == 8
+                    ? (connectivity == 4 ? flood<4, true>(levels, invert, width, height, max_value, pixel_node)
+                                         : flood<8, true>(levels, invert, width, height, max_value, pixel_node))
+                    : (connectivity == 4 ? flood<4, false>(levels, invert, width, height, max_value, pixel_node)
+                                         : flood<8, false>(levels, invert, width, height, max_value, pixel_node));
 
     // Renumber by descending key (creation order among equals), so that every parent precedes
     // its children (a parent's key is strictly higher): ascending level for a max-tree.
     const std::uint32_t count = f.count;
-    Buffer<std::uint32_t> rank(std::size_t(count) + 1);
-    Buffer<std::uint32_t> order(count);
+    Buffer<std::uint32_t> rank(std::size_t(count) + 1, true);
+    Buffer<std::uint32_t> order(count, true);
     {
         std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
         for (std::uint32_t i = 1; i <= count; ++i) ++start[std::size_t(max_value - f.key[i]) + 1];
@@ -412,6 +439,8 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     reserve_huge(t.depth, count);
     t.depth.push_back(0);
     for (std::uint32_t i = 1; i < count; ++i) t.depth.push_back(t.depth[t.parent[i]] + 1);
+    reserve_huge(t.child_offset, std::size_t(count) + 1);  // build_children assigns into these
+    reserve_huge(t.children, count - 1);
     build_children(t);
     result.pixel_node = std::move(pixel_node);
     return result;
