@@ -382,8 +382,9 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     const std::uint32_t count = f.count;
     Buffer<std::uint32_t> rank(std::size_t(count) + 1, true);
     Buffer<std::uint32_t> order(count, true);
+    // After the ranking, start[v] is the end of the run of nodes with key max_value - v.
+    std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
     {
-        std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
         for (std::uint32_t i = 1; i <= count; ++i) ++start[std::size_t(max_value - f.key[i]) + 1];
         for (int v = 0; v <= max_value; ++v) start[v + 1] += start[v];
         for (std::uint32_t i = 1; i <= count; ++i) {
@@ -392,6 +393,7 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
             order[r] = i;
         }
     }
+    f.key.release();
     // Drop the padding and renumber in one pass (every row moves towards the front).
     {
         const std::uint32_t pw = width + 2;
@@ -409,11 +411,10 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     f.parent.release();
     rank.release();
     reserve_huge(t.level, count);
-    for (std::uint32_t r = 0; r < count; ++r) {
-        const int k = f.key[order[r]];
-        t.level.push_back(std::uint16_t(kind == TreeKind::Max ? max_value - k : k));
-    }
-    f.key.release();
+    for (int v = 0; v <= max_value; ++v)
+        t.level.insert(t.level.end(), start[v] - t.level.size(),
+                       std::uint16_t(kind == TreeKind::Max ? v : max_value - v));
+    start = {};
     reserve_huge(t.area, count);
     reserve_huge(t.perimeter, count);
     for (std::uint32_t r = 0; r < count; ++r) {
