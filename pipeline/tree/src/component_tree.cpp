@@ -36,7 +36,8 @@ void reserve_huge(std::vector<T>& v, std::size_t n) {
 
 // Uninitialized scratch array. Large ones are mapped directly, so that only the pages actually
 // written cost memory and release gives them back to the system at once (a heap block may
-// stay resident after free).
+// stay resident after free). Not reserved against overcommit: the node arrays are sized for
+// the worst case (a node per pixel) and only their used part is ever written.
 template <class T>
 class Buffer {
 public:
@@ -48,7 +49,7 @@ public:
         if (bytes_ >= (std::size_t(1) << 20)) {
             constexpr std::size_t kHuge = std::size_t(1) << 21;
             if (huge) bytes_ += kHuge;
-            void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+            void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
             if (p == MAP_FAILED) throw std::bad_alloc();
             base_ = p;
             mapped_ = true;
