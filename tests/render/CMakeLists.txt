@@ -5,3 +5,7 @@ gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
 # Benchmark, not a ctest: render_throughput [nodes] [threads] [reps]
 add_executable(render_throughput render_throughput.cpp)
 target_link_libraries(render_throughput PRIVATE spt_render)
+
+# Benchmark, not a ctest: render_cpu IN.spt [reps] (single-thread full render of a container)
+add_executable(render_cpu render_cpu.cpp)
+target_link_libraries(render_cpu PRIVATE spt_render spt_format)

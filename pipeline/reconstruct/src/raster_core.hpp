@@ -161,9 +161,17 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                 const bool covered = (g > slack) & (h2 < g * g);
                 hs[k] = covered ? -1.0 : h2;
             }
-            // Pass 2: exact spans of the remaining rows, merged into the current spans.
+            // The rows left for pass 2, compacted without branches (covered rows are the common
+            // case, and a skip branch per row mispredicts).
+            int todo[kRowBlock];
+            int nt = 0;
             for (int k = 0; k < m; ++k) {
-                if (!(hs[k] >= 0.0)) continue;
+                todo[nt] = k;
+                nt += hs[k] >= 0.0 ? 1 : 0;
+            }
+            // Pass 2: exact spans of the remaining rows, merged into the current spans.
+            for (int t = 0; t < nt; ++t) {
+                const int k = todo[t];
                 const int py = block + k;
                 const double dy = static_cast<double>(py) - s.y;
                 const double dy2 = dy * dy;
