@@ -17,7 +17,9 @@
 // checked at dense curve points t for the excess e(t) = r(t) + min over nearby polyline segments of
 // min_u (|C(t) - P(u)| - rho(u)) (the disc at t lies inside the tube up to e(t)); the interior
 // radius control points whose support holds e > spill_allowance_px are lowered by that amount
-// (clamped at r >= 0), and the trial is accepted only if afterwards every sample is still within
+// (clamped at r >= 0); where the end control points carry most of the weight, the radius of a branch
+// end (never its position, nor a split point shared with the next piece) is lowered too, by at most
+// a quarter of the sample's radius. The trial is accepted only if afterwards every sample is still within
 // the tolerances and covered (its disc reaches at most coverage_tolerance_px beyond the curve's
 // disc at its nearest point) and no disc of positive radius sticks out by more than the allowance.
 #pragma once
