@@ -14,10 +14,11 @@ struct ComponentTree {
     std::vector<std::uint32_t> pixel_node; // per pixel: the smallest node containing it
 };
 
-// Union-find over pixels sorted by level (counting sort, Berger et al. 2007) with path
-// compression and canonical elements; nodes numbered in increasing level order (decreasing for
-// a min-tree), so parent[i] < i. Attributes: area, bbox, perimeter (4-connected pixel edges,
-// image border included), depth. `bit_depth` (8 or 16) bounds the levels.
+// Non-recursive flooding with a bucket queue over levels (descend to a regional minimum of the
+// key, then grow components upwards; in the style of Nister and Stewenius' linear-time MSER),
+// on a padded copy so that neighbours need no bounds checks. Nodes numbered in increasing level
+// order (decreasing for a min-tree), so parent[i] < i. Attributes: area, bbox, perimeter
+// (4-connected pixel edges, image border included), depth. `bit_depth` (8 or 16) bounds the levels.
 ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t width, std::uint32_t height,
                                    int bit_depth, TreeKind kind, int connectivity);
 
