@@ -56,13 +56,15 @@ camera=/usr/lib/python3/dist-packages/skimage/data/camera.png
   "$bin/node_iou" "$camera"
   echo '```'
   echo
-  echo "## Encode time against node count (the paper's Fig. 20)"
-  echo
-  echo '![Fig. 20](fig20.png)'
-  echo
-  echo '```'
-  "$py" "$here/tools/bench/fig20.py" "$bin" "$here/docs/fig20.png" "$here/docs/fig20.json"
-  echo '```'
+  if [ "${SKIP_FIG20:-0}" != 1 ]; then
+    echo "## Encode time against node count (the paper's Fig. 20)"
+    echo
+    echo '![Fig. 20](fig20.png)'
+    echo
+    echo '```'
+    "$py" "$here/tools/bench/fig20.py" "$bin" "$here/docs/fig20.png" "$here/docs/fig20.json"
+    echo '```'
+  fi
 } > "$out.tmp"
 mv "$out.tmp" "$out"
 echo "wrote $out"
