@@ -27,10 +27,12 @@ constexpr Stage kStages[] = {
     {"pack", "drop intermediates, quantize and entropy-code: the archival container"},
     {"encode", "tree + skeletonize + fit-splines + pack in one process"},
     {"reconstruct", "render a container back to an image (also overlays, masks, highlights)"},
-    {"edit", "(planned) apply JSON edit scripts (global and local manipulations)"},
+    {"edit", "apply JSON edit scripts (global and local manipulations)"},
     {"inspect", "summary or JSON of a container, one node's attributes and branches"},
-    {"icicle", "(planned) icicle plot of a tree (PNG/SVG)"},
-    {"make", "(planned) the make-style driver with a content-addressed cache"},
+    {"icicle", "icicle plot of a tree (PNG/SVG), optionally beside the image"},
+    {"locate", "the chain of nodes containing a pixel, deepest first"},
+    {"augment", "random control-point perturbations rendered to N images (datasets)"},
+    {"make", "the make-style driver with a content-addressed cache"},
 };
 
 void print_help() {
