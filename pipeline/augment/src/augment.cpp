@@ -1,0 +1,190 @@
+#include "spt/augment.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <string>
+
+#include "spt/errors.hpp"
+#include "spt/image_io.hpp"
+#include "spt/render.hpp"
+
+namespace spt {
+
+namespace {
+
+// Stream tags: one per transformation component, so draws are independent.
+enum : std::uint64_t { kDispX = 1, kDispY = 2, kRadius = 3, kRotation = 4, kScale = 5 };
+
+std::uint64_t float_bits(float v) {
+    if (v == 0.0f) v = 0.0f;  // -0 and +0 are the same position
+    std::uint32_t b = 0;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+}
+
+void check_range(const PerturbRange& r, const char* name) {
+    if (!std::isfinite(r.min) || !std::isfinite(r.max) || r.min > r.max)
+        fail(kExitUsage, std::string(name) + " range " + std::to_string(r.min) + ".." + std::to_string(r.max) +
+                             " is not a finite min <= max");
+}
+
+}  // namespace
+
+void validate(const PerturbParams& p) {
+    check_range(p.displacement, "displacement");
+    check_range(p.radius_scale, "radius scale");
+    check_range(p.rotation, "rotation");
+    check_range(p.scale, "scale");
+    if (!std::isfinite(p.sigma_factor) || p.sigma_factor < 0)
+        fail(kExitUsage, "sigma factor " + std::to_string(p.sigma_factor) + " is not a finite number >= 0");
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+std::uint64_t mix_key(std::uint64_t a, std::uint64_t b) { return splitmix64(a ^ splitmix64(b + 0x632be59bd9b4e019ull)); }
+
+double uniform_open01(std::uint64_t key) {
+    // 53 random bits, shifted by half a step: never 0, never 1.
+    return (double(splitmix64(key) >> 11) + 0.5) * 0x1.0p-53;
+}
+
+double standard_normal(std::uint64_t key) {
+    const double u1 = uniform_open01(mix_key(key, 1));
+    const double u2 = uniform_open01(mix_key(key, 2));
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_t key) {
+    double v = range.mean() + params.sigma_factor * range.span() * standard_normal(key);
+    if (params.clamp) v = std::fmin(range.max, std::fmax(range.min, v));
+    return v;
+}
+
+std::uint64_t fnv1a64(const void* data, std::size_t size) {
+    std::uint64_t h = 0xcbf29ce484222325ull;
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 0x100000001b3ull;
+    return h;
+}
+
+std::uint64_t variant_seed(std::uint64_t seed, std::uint64_t name_hash, std::uint64_t index) {
+    return mix_key(mix_key(seed, name_hash), index);
+}
+
+void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::uint8_t> selected,
+                     const PerturbParams& params, std::uint64_t seed, int image_w, int image_h,
+                     std::uint64_t channel_key) {
+    validate(params);
+    const std::size_t splines = s.degree.size();
+    const std::size_t cps = s.x.size();
+    if (s.node_spline_offset.size() != node_count + 1 || s.spline_cp_offset.size() != splines + 1 ||
+        s.y.size() != cps || s.r.size() != cps || s.node_spline_offset.back() != splines ||
+        s.spline_cp_offset.back() != cps)
+        fail(kExitData, "spline offsets do not match the node, spline and control-point counts");
+    if (!selected.empty() && selected.size() != node_count)
+        fail(kExitUsage, "node selection has " + std::to_string(selected.size()) + " entries for " +
+                             std::to_string(node_count) + " nodes");
+    for (std::size_t n = 0; n < node_count; ++n)
+        if (s.node_spline_offset[n] > s.node_spline_offset[n + 1]) fail(kExitData, "spline offsets are not monotone");
+    for (std::size_t k = 0; k < splines; ++k)
+        if (s.spline_cp_offset[k] > s.spline_cp_offset[k + 1]) fail(kExitData, "control-point offsets are not monotone");
+
+    auto is_selected = [&](std::size_t n) { return selected.empty() ? n != 0 : selected[n] != 0; };
+    auto node_cp_range = [&](std::size_t n) {
+        return std::pair<std::size_t, std::size_t>{s.spline_cp_offset[s.node_spline_offset[n]],
+                                                   s.spline_cp_offset[s.node_spline_offset[n + 1]]};
+    };
+
+    double cx = 0.5 * (image_w - 1), cy = 0.5 * (image_h - 1);  // pixel centres at integers
+    if (params.centre == PerturbCentre::Selection) {
+        double sx = 0, sy = 0;
+        std::size_t count = 0;
+        for (std::size_t n = 0; n < node_count; ++n) {
+            if (!is_selected(n)) continue;
+            const auto [b, e] = node_cp_range(n);
+            for (std::size_t i = b; i < e; ++i) sx += s.x[i], sy += s.y[i], ++count;
+        }
+        if (count > 0) cx = sx / double(count), cy = sy / double(count);
+    }
+
+    const double deg = std::numbers::pi / 180.0;
+    for (std::size_t n = 0; n < node_count; ++n) {
+        if (!is_selected(n)) continue;
+        const auto [b, e] = node_cp_range(n);
+        if (b == e) continue;
+        double ncx = cx, ncy = cy;
+        if (params.centre == PerturbCentre::Node) {
+            double sx = 0, sy = 0;
+            for (std::size_t i = b; i < e; ++i) sx += s.x[i], sy += s.y[i];
+            ncx = sx / double(e - b);
+            ncy = sy / double(e - b);
+        }
+        const std::uint64_t node_key = mix_key(mix_key(seed, channel_key), n);
+        for (std::size_t i = b; i < e; ++i) {
+            const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
+            double x = s.x[i] + draw(params.displacement, params, mix_key(key, kDispX));
+            double y = s.y[i] + draw(params.displacement, params, mix_key(key, kDispY));
+            const double r = std::fmax(0.0, double(s.r[i]) * draw(params.radius_scale, params, mix_key(key, kRadius)));
+            const double theta = draw(params.rotation, params, mix_key(key, kRotation)) * deg;
+            const double c = std::cos(theta), sn = std::sin(theta);
+            const double dx = x - ncx, dy = y - ncy;
+            x = ncx + c * dx - sn * dy;
+            y = ncy + sn * dx + c * dy;
+            const double k = draw(params.scale, params, mix_key(key, kScale));
+            x = ncx + k * (x - ncx);
+            y = ncy + k * (y - ncy);
+            s.x[i] = float(x);
+            s.y[i] = float(y);
+            s.r[i] = float(r);
+        }
+    }
+}
+
+void perturb_document(Document& doc, const PerturbParams& params, std::uint64_t seed,
+                      std::span<const std::uint32_t> nodes, const std::string& only_channel) {
+    validate(params);
+    bool found = only_channel.empty();
+    for (std::size_t c = 0; c < doc.channels.size(); ++c) {
+        Channel& ch = doc.channels[c];
+        if (!only_channel.empty() && ch.name != only_channel) continue;
+        found = true;
+        if (!ch.has_splines) fail(kExitData, "channel " + ch.name + " has no splines");
+        const std::size_t n = ch.tree.size();
+        std::vector<std::uint8_t> selected;
+        if (!nodes.empty()) {
+            selected.assign(n, 0);
+            for (const std::uint32_t id : nodes) {
+                if (id >= n)
+                    fail(kExitUsage, "node " + std::to_string(id) + " is not within 0.." + std::to_string(n - 1) +
+                                         " in channel " + ch.name);
+                selected[id] = 1;
+            }
+        }
+        perturb_splines(ch.splines, n, selected, params, seed, int(doc.width), int(doc.height), c);
+    }
+    if (!found) fail(kExitUsage, "no channel '" + only_channel + "'");
+}
+
+std::vector<std::uint16_t> render_document(const Document& doc, int threads, int* channels_out) {
+    PlaneImage planes;
+    planes.width = doc.width;
+    planes.height = doc.height;
+    planes.bit_depth = doc.bit_depth;
+    planes.color_model = doc.color_model;
+    for (const auto& c : doc.channels) {
+        if (!c.has_splines) fail(kExitData, "channel " + c.name + " has no splines");
+        planes.names.push_back(c.name);
+        RenderOptions options;
+        options.threads = threads;
+        planes.planes.push_back(render_channel(c, int(doc.width), int(doc.height), options));
+    }
+    return planes_to_interleaved(planes, channels_out);
+}
+
+}  // namespace spt
