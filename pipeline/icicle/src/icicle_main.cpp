@@ -1,0 +1,194 @@
+// splinetree-icicle IN.spt -o OUT.png|OUT.svg: the icicle plot of one channel's tree, optionally
+// beside the rendered image with the selected nodes highlighted (the paper's linked windows).
+#include <algorithm>
+#include <filesystem>
+#include <unistd.h>
+
+#include "spt/cli.hpp"
+#include "spt/component_tree.hpp"
+#include "spt/container.hpp"
+#include "spt/icicle.hpp"
+#include "spt/image_io.hpp"
+#include "spt/render.hpp"
+
+namespace {
+
+const spt::Channel& pick_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
+    if (doc.channels.empty()) spt::fail(spt::kExitData, file + ": container has no channels");
+    if (name.empty()) return doc.channels.front();
+    for (const auto& c : doc.channels)
+        if (c.name == name) return c;
+    if (!name.empty() && std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }) &&
+        name.size() < 4) {
+        const std::size_t k = std::stoul(name);
+        if (k < doc.channels.size()) return doc.channels[k];
+    }
+    std::string names;
+    for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
+    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
+}
+
+// The document's image as RGB8 (w*h*3): from the splines when every channel has them, else
+// from the lossless pixel maps; the selected nodes of `channel` painted red.
+std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel& channel,
+                                    const std::vector<std::uint32_t>& selected, int threads, const std::string& file) {
+    const int w = int(doc.width), h = int(doc.height);
+    bool splines = true, maps = true;
+    for (const auto& c : doc.channels) {
+        splines = splines && c.has_splines;
+        maps = maps && c.pixel_node.size() == std::size_t(w) * h;
+    }
+    if (!splines && !maps)
+        spt::fail(spt::kExitData, file + ": --with-image needs splines or a lossless pixel map in every channel");
+    spt::PlaneImage planes;
+    planes.width = doc.width;
+    planes.height = doc.height;
+    planes.bit_depth = doc.bit_depth;
+    for (const auto& c : doc.channels) {
+        planes.names.push_back(c.name);
+        if (splines) {
+            spt::RenderOptions options;
+            options.threads = threads;
+            planes.planes.push_back(spt::render_channel(c, w, h, options));
+        } else {
+            planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node));
+        }
+    }
+    int channels = 0;
+    const auto samples = spt::planes_to_interleaved(planes, &channels);
+    const int colour = channels >= 3 ? 3 : 1;
+    const int shift = doc.bit_depth == 16 ? 8 : 0;
+    std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
+    for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+        for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour == 3 ? k : 0)] >> shift);
+    if (selected.empty()) return rgb;
+    if (channel.has_splines) {
+        spt::highlight_nodes(channel.splines, selected, w, h, rgb.data());
+    } else {
+        // The selected nodes' CCs from the pixel map: pixels whose node descends from one of them.
+        std::vector<std::uint8_t> mark(channel.tree.size(), 0);
+        for (auto v : selected) mark[v] = 1;
+        for (std::size_t i = 1; i < mark.size(); ++i) mark[i] = mark[i] | mark[channel.tree.parent[i]];
+        for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+            if (mark[channel.pixel_node[p]]) {
+                rgb[p * 3] = 255;
+                rgb[p * 3 + 1] = 0;
+                rgb[p * 3 + 2] = 0;
+            }
+    }
+    return rgb;
+}
+
+bool is_svg(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".svg";
+}
+
+std::vector<std::uint16_t> widen(const std::vector<std::uint8_t>& v) { return {v.begin(), v.end()}; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string input, output, color_by = "area", select, channel_name;
+    long zoom = 0;
+    int width = 1024, height = 600;
+    double merge_below = 1.0;
+    bool with_image = false;
+    return spt::run_tool(
+        argc, argv, "icicle", "Draw the icicle plot of a container's tree (PNG or SVG), optionally beside the image",
+        [&](CLI::App& app, spt::CommonOptions&) {
+            app.add_option("input", input, "Container ('-' = stdin)")->required();
+            app.add_option("-o,--output", output, "Output picture: .svg, or an image format (.png, ...)")->required();
+            app.add_option("--color-by", color_by,
+                           "Base colour from: area, perimeter, circularity, complexity, level, skeleton-points, control-points")
+                ->check(CLI::IsMember({"area", "perimeter", "circularity", "complexity", "level", "skeleton-points",
+                                       "control-points"}))
+                ->capture_default_str();
+            app.add_option("--select", select, "Outline these nodes in red, e.g. 3,7,10-12 (and highlight them in the image)");
+            app.add_option("--zoom", zoom, "Plot only the subtree of this node")->check(CLI::NonNegativeNumber);
+            app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
+            app.add_option("--width", width, "Width of the icicle panel in pixels")->capture_default_str();
+            app.add_option("--height", height, "Height of the icicle panel in pixels")->capture_default_str();
+            app.add_option("--merge-below", merge_below, "Merge runs of sibling nodes narrower than this (pixels)")
+                ->check(CLI::PositiveNumber)->capture_default_str();
+            app.add_flag("--with-image", with_image, "Put the rendered image (selected nodes in red) left of the plot");
+        },
+        [&](const spt::CommonOptions& common) {
+            const spt::Document doc = spt::read_container(input);
+            const spt::Channel& channel = pick_channel(doc, channel_name, input);
+            spt::IcicleOptions options;
+            options.width = width;
+            options.height = height;
+            options.color_by = spt::parse_color_by(color_by);
+            options.min_item_px = merge_below;
+            options.bit_depth = doc.bit_depth;
+            if (std::size_t(zoom) >= channel.tree.size())
+                spt::fail(spt::kExitUsage, input + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
+                                               std::to_string(channel.tree.size() - 1) + ")");
+            options.zoom = std::uint32_t(zoom);
+            if (!select.empty()) {
+                try {
+                    options.selected = spt::parse_node_list(select, channel.tree.size());
+                } catch (const spt::Error& e) {
+                    spt::fail(e.exit_code, input + ": --select: " + e.what());
+                }
+            }
+            spt::IcicleScene scene;
+            try {
+                scene = spt::build_icicle_scene(channel, options);
+            } catch (const spt::Error& e) {
+                spt::fail(e.exit_code, input + ": " + e.what());
+            }
+            std::vector<std::uint8_t> image;
+            const int iw = int(doc.width), ih = int(doc.height);
+            if (with_image) image = image_rgb(doc, channel, options.selected, common.threads, input);
+            // Small images are shown enlarged (nearest neighbour, an integer factor) up to the panel's height.
+            const int zoom_image = std::max(1, std::min((height - 16) / std::max(ih, 1), 4096 / std::max(iw, 1)));
+            const int sw = iw * zoom_image, sh = ih * zoom_image;
+            if (is_svg(output)) {
+                std::string png64;
+                if (with_image) {
+                    // The image goes in as a PNG: written beside the output, read back, removed.
+                    namespace fs = std::filesystem;
+                    const fs::path target(output);
+                    const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+                    const std::string tmp =
+                        (dir / ("." + target.filename().string() + ".image" + std::to_string(::getpid()) + ".png")).string();
+                    try {
+                        spt::write_image(tmp, doc.width, doc.height, 3, 8, widen(image));
+                        png64 = spt::base64_encode(spt::read_file_bytes(tmp));
+                    } catch (...) {
+                        std::error_code ec;
+                        fs::remove(tmp, ec);
+                        throw;
+                    }
+                    std::error_code ec;
+                    fs::remove(tmp, ec);
+                }
+                const std::string svg = spt::icicle_svg_document(scene, channel, png64, sw, sh);
+                spt::write_file_atomic(output, std::span(reinterpret_cast<const std::uint8_t*>(svg.data()), svg.size()));
+            } else {
+                std::vector<std::uint8_t> panel = spt::rasterize_icicle(scene, channel);
+                int W = scene.width, H = scene.height;
+                if (with_image) {
+                    const int offset = sw + 16;
+                    W = scene.width + offset;
+                    H = std::max(scene.height, sh + 16);
+                    std::vector<std::uint8_t> canvas(std::size_t(W) * H * 3, 255);
+                    for (int y = 0; y < sh; ++y)
+                        for (int x = 0; x < sw; ++x)
+                            std::copy_n(&image[(std::size_t(y / zoom_image) * iw + std::size_t(x / zoom_image)) * 3], 3,
+                                        &canvas[(std::size_t(y + 8) * W + 8 + std::size_t(x)) * 3]);
+                    for (int y = 0; y < scene.height; ++y)
+                        std::copy_n(&panel[std::size_t(y) * scene.width * 3], std::size_t(scene.width) * 3,
+                                    &canvas[(std::size_t(y) * W + offset) * 3]);
+                    panel.swap(canvas);
+                }
+                spt::write_image(output, std::uint32_t(W), std::uint32_t(H), 3, 8, widen(panel));
+            }
+            if (!common.quiet)
+                std::cerr << "splinetree-icicle: " << input << ": channel " << channel.name << ", "
+                          << channel.tree.size() << " nodes, " << scene.items.size() << " drawn -> " << output << "\n";
+        });
+}

@@ -1,0 +1,217 @@
+// Icicle layout: exact node rectangles and the drawable items (narrow runs merged).
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "spt/errors.hpp"
+#include "spt/icicle.hpp"
+
+namespace spt {
+
+namespace {
+
+void check_tree(const NodeArrays& t) {
+    const std::size_t n = t.size();
+    if (n == 0) fail(kExitData, "tree has no nodes");
+    if (t.level.size() != n || t.area.size() != n)
+        fail(kExitData, "tree arrays do not match the node count");
+    if (t.parent[0] != 0) fail(kExitData, "node 0 is not the root");
+    for (std::size_t i = 1; i < n; ++i)
+        if (t.parent[i] >= i) fail(kExitData, "node " + std::to_string(i) + ": parent is not before it");
+}
+
+// |level - top level| in the direction of the tree.
+inline std::uint32_t depth_of(TreeKind kind, std::uint16_t level, std::uint16_t top) {
+    const int d = kind == TreeKind::Max ? int(level) - int(top) : int(top) - int(level);
+    return d > 0 ? std::uint32_t(d) : 0u;
+}
+
+}  // namespace
+
+int icicle_px(double x) { return static_cast<int>(std::floor(x + 0.5)); }
+
+double IcicleLayout::y_of_level(std::uint16_t level) const {
+    const std::uint32_t range = depth_of(kind, level_extreme, level_top);
+    if (range == 0) return root_band;
+    return root_band + (height - root_band) * double(depth_of(kind, level, level_top)) / double(range);
+}
+
+IcicleLayout layout_icicle(const NodeArrays& t, TreeKind kind, std::uint32_t top, double width, double height,
+                           double root_band) {
+    check_tree(t);
+    const std::size_t n = t.size();
+    if (top >= n) fail(kExitUsage, "node " + std::to_string(top) + " is not in the tree (0.." + std::to_string(n - 1) + ")");
+    IcicleLayout L;
+    L.top = top;
+    L.width = width;
+    L.height = height;
+    L.root_band = std::min(root_band, height);
+    L.kind = kind;
+    L.level_top = t.level[top];
+    L.in_plot.assign(n, 0);
+    L.in_plot[top] = 1;
+    std::uint32_t deepest = 0;
+    L.level_extreme = L.level_top;
+    for (std::size_t i = top + 1; i < n; ++i) {
+        if (!L.in_plot[t.parent[i]]) continue;
+        L.in_plot[i] = 1;
+        const std::uint32_t d = depth_of(kind, t.level[i], L.level_top);
+        if (d > deepest) {
+            deepest = d;
+            L.level_extreme = t.level[i];
+        }
+    }
+    // Children CSR in left-to-right order: (bbox x0, bbox y0, id).
+    L.order_offset.assign(n + 1, 0);
+    for (std::size_t i = top + 1; i < n; ++i)
+        if (L.in_plot[i]) ++L.order_offset[t.parent[i] + 1];
+    for (std::size_t i = 0; i < n; ++i) L.order_offset[i + 1] += L.order_offset[i];
+    L.order.assign(L.order_offset[n], 0);
+    {
+        std::vector<std::uint32_t> fill(L.order_offset.begin(), L.order_offset.end() - 1);
+        for (std::size_t i = top + 1; i < n; ++i)
+            if (L.in_plot[i]) L.order[fill[t.parent[i]]++] = std::uint32_t(i);
+    }
+    const bool has_bbox = t.x0.size() == n && t.y0.size() == n;
+    if (has_bbox)
+        for (std::size_t p = 0; p < n; ++p) {
+            auto b = L.order.begin() + L.order_offset[p], e = L.order.begin() + L.order_offset[p + 1];
+            if (e - b > 1)
+                std::sort(b, e, [&](std::uint32_t a, std::uint32_t c) {
+                    if (t.x0[a] != t.x0[c]) return t.x0[a] < t.x0[c];
+                    if (t.y0[a] != t.y0[c]) return t.y0[a] < t.y0[c];
+                    return a < c;
+                });
+        }
+    L.x0.assign(n, 0.0);
+    L.x1.assign(n, 0.0);
+    L.y0.assign(n, 0.0);
+    L.y1.assign(n, 0.0);
+    const double top_area = double(std::max<std::uint64_t>(t.area[top], 1));
+    const double scale = width / top_area;
+    L.x0[top] = 0;
+    L.x1[top] = width;
+    L.y0[top] = 0;
+    L.y1[top] = L.root_band;
+    // Parents come before children (parent[i] < i), so one pass in id order places everything.
+    for (std::size_t p = top; p < n; ++p) {
+        if (!L.in_plot[p]) continue;
+        const double y_parent = L.y1[p];
+        std::uint64_t cumulative = 0;
+        for (std::uint32_t k = L.order_offset[p]; k < L.order_offset[p + 1]; ++k) {
+            const std::uint32_t c = L.order[k];
+            // Positions from cumulative integer areas: no drift along long sibling lists, and
+            // each child's left edge is exactly the previous child's right edge.
+            L.x0[c] = k == L.order_offset[p] ? L.x0[p] : L.x1[L.order[k - 1]];
+            cumulative += t.area[c];
+            L.x1[c] = L.x0[p] + scale * double(cumulative);
+            L.y0[c] = y_parent;
+            L.y1[c] = L.y_of_level(t.level[c]);
+        }
+    }
+    return L;
+}
+
+IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_item_px) {
+    const std::size_t n = t.size();
+    IcicleItems it;
+    it.member_offset.push_back(0);
+    // Extreme depth reached in each subtree (for merged runs), and subtree sizes.
+    std::vector<std::uint16_t> extreme(t.level.begin(), t.level.end());
+    std::vector<std::uint32_t> subtree(n, 1);
+    for (std::size_t i = n; i-- > L.top + 1;) {
+        if (!L.in_plot[i]) continue;
+        const std::uint32_t p = t.parent[i];
+        if (L.kind == TreeKind::Max ? extreme[i] > extreme[p] : extreme[i] < extreme[p]) extreme[p] = extreme[i];
+        subtree[p] += subtree[i];
+    }
+    auto push = [&](double x0, double x1, double y0, double y1, std::uint32_t node, bool merged, std::uint32_t total) {
+        const int ix0 = icicle_px(x0), ix1 = icicle_px(x1), iy0 = icicle_px(y0), iy1 = icicle_px(y1);
+        if (ix1 <= ix0 || iy1 <= iy0) {
+            // Nothing to see at this size; the members stay in the layout.
+            it.members.resize(it.member_offset.back());
+            return;
+        }
+        it.x0.push_back(ix0);
+        it.x1.push_back(ix1);
+        it.y0.push_back(iy0);
+        it.y1.push_back(iy1);
+        it.node.push_back(node);
+        it.merged.push_back(merged ? 1 : 0);
+        it.merged_total.push_back(total);
+        it.member_offset.push_back(std::uint32_t(it.members.size()));
+    };
+    // Visit wide nodes top-down; a node is drawn on its own when at least min_item_px wide.
+    std::vector<std::uint32_t> stack{L.top};
+    it.members.push_back(L.top);
+    push(L.x0[L.top], L.x1[L.top], L.y0[L.top], L.y1[L.top], L.top, false, 1);
+    std::vector<std::uint32_t> wide;
+    while (!stack.empty()) {
+        const std::uint32_t p = stack.back();
+        stack.pop_back();
+        const std::uint32_t b = L.order_offset[p], e = L.order_offset[p + 1];
+        std::uint32_t k = b;
+        wide.clear();
+        while (k < e) {
+            const std::uint32_t c = L.order[k];
+            if (L.x1[c] - L.x0[c] >= min_item_px) {
+                it.members.push_back(c);
+                push(L.x0[c], L.x1[c], L.y0[c], L.y1[c], c, false, 1);
+                wide.push_back(c);
+                ++k;
+                continue;
+            }
+            // A run of narrow siblings.
+            std::uint32_t largest = c, total = 0;
+            std::uint16_t ext = extreme[c];
+            const double x0 = L.x0[c];
+            double x1 = L.x1[c];
+            for (; k < e; ++k) {
+                const std::uint32_t m = L.order[k];
+                if (L.x1[m] - L.x0[m] >= min_item_px) break;
+                it.members.push_back(m);
+                total += subtree[m];
+                x1 = L.x1[m];
+                if (t.area[m] > t.area[largest]) largest = m;
+                if (L.kind == TreeKind::Max ? extreme[m] > ext : extreme[m] < ext) ext = extreme[m];
+            }
+            push(x0, x1, L.y0[c], L.y_of_level(ext), largest, true, total);
+        }
+        // Depth-first, left to right (reverse push so the leftmost child pops first).
+        for (auto w = wide.rbegin(); w != wide.rend(); ++w) stack.push_back(*w);
+    }
+    return it;
+}
+
+std::vector<std::uint32_t> parse_node_list(const std::string& text, std::size_t node_count) {
+    std::vector<std::uint32_t> nodes;
+    std::stringstream stream(text);
+    std::string item;
+    while (std::getline(stream, item, ',')) {
+        const auto dash = item.find('-');
+        unsigned long first = 0, last = 0;
+        try {
+            std::size_t used = 0;
+            const std::string a = item.substr(0, dash);
+            first = std::stoul(a, &used);
+            if (used != a.size() || a.empty() || a[0] == '-' || a[0] == '+') throw std::invalid_argument(a);
+            last = first;
+            if (dash != std::string::npos) {
+                const std::string z = item.substr(dash + 1);
+                last = std::stoul(z, &used);
+                if (used != z.size() || z.empty() || z[0] == '-' || z[0] == '+') throw std::invalid_argument(z);
+            }
+        } catch (const std::logic_error&) {
+            fail(kExitUsage, "node list '" + text + "': '" + item + "' is not a node id or range");
+        }
+        if (last < first || last >= node_count)
+            fail(kExitUsage, "node list '" + text + "': " + item + " is not within 0.." + std::to_string(node_count - 1));
+        for (unsigned long v = first; v <= last; ++v) nodes.push_back(std::uint32_t(v));
+    }
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    return nodes;
+}
+
+}  // namespace spt

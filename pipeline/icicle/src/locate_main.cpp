@@ -1,0 +1,101 @@
+// splinetree-locate IN.spt X Y [--json]: the chain of nodes containing pixel (X, Y), deepest
+// first (the batch form of clicking on the image in the paper's tool).
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "spt/cli.hpp"
+#include "spt/container.hpp"
+#include "spt/icicle.hpp"
+
+namespace {
+
+const spt::Channel& pick_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
+    if (doc.channels.empty()) spt::fail(spt::kExitData, file + ": container has no channels");
+    if (name.empty()) return doc.channels.front();
+    for (const auto& c : doc.channels)
+        if (c.name == name) return c;
+    if (std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }) && name.size() < 4) {
+        const std::size_t k = std::stoul(name);
+        if (k < doc.channels.size()) return doc.channels[k];
+    }
+    std::string names;
+    for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
+    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string input, channel_name, source = "auto";
+    long x = -1, y = -1;
+    bool json = false;
+    return spt::run_tool(
+        argc, argv, "locate",
+        "Print the chain of tree nodes containing pixel (X, Y), deepest first, with level and area.\n"
+        "Rule: from the pixel map when the container has one (tree output, --lossless); otherwise from the\n"
+        "splines: the node the renderer paints at the pixel (highest level for a max-tree, lowest for a\n"
+        "min-tree, among the non-removed nodes whose shape covers it; ties to the higher id), then its ancestors.",
+        [&](CLI::App& app, spt::CommonOptions&) {
+            app.add_option("input", input, "Container ('-' = stdin)")->required();
+            app.add_option("x", x, "Column (0 = left)")->required()->check(CLI::NonNegativeNumber);
+            app.add_option("y", y, "Row (0 = top)")->required()->check(CLI::NonNegativeNumber);
+            app.add_flag("--json", json, "Print JSON");
+            app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
+            app.add_option("--source", source, "tree (pixel map), splines, or auto (pixel map when present)")
+                ->check(CLI::IsMember({"auto", "tree", "splines"}))->capture_default_str();
+        },
+        [&](const spt::CommonOptions& common) {
+            const spt::Document doc = spt::read_container(input);
+            const spt::Channel& c = pick_channel(doc, channel_name, input);
+            const bool has_map = c.pixel_node.size() == std::size_t(doc.width) * doc.height && !c.pixel_node.empty();
+            if (source == "auto") source = has_map ? "tree" : "splines";
+            if (source == "tree" && !has_map)
+                spt::fail(spt::kExitData, input + ": channel " + c.name +
+                                              " has no pixel map (a lossless container: tree output, or encode/pack --lossless)");
+            if (source == "splines" && !c.has_splines)
+                spt::fail(spt::kExitData, input + ": channel " + c.name + " has neither a pixel map nor splines");
+            if (std::uint64_t(x) >= doc.width || std::uint64_t(y) >= doc.height)
+                spt::fail(spt::kExitUsage, input + ": pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                                               ") is outside the " + std::to_string(doc.width) + "x" +
+                                               std::to_string(doc.height) + " image");
+            std::vector<std::uint32_t> chain;
+            try {
+                chain = source == "tree" ? spt::locate_from_pixel_map(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y))
+                                         : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y));
+            } catch (const spt::Error& e) {
+                spt::fail(e.exit_code, input + ": " + e.what());
+            }
+            const auto& t = c.tree;
+            const bool removed = c.removed.size() == t.size();
+            const std::string src = source == "tree" ? "pixel-map" : "splines";
+            if (json) {
+                nlohmann::json out;
+                out["file"] = input;
+                out["x"] = x;
+                out["y"] = y;
+                out["channel"] = c.name;
+                out["tree"] = c.kind == spt::TreeKind::Max ? "max" : "min";
+                out["source"] = src;
+                nlohmann::json nodes = nlohmann::json::array();
+                for (auto v : chain) {
+                    nlohmann::json n{{"node", v}, {"level", t.level[v]}, {"area", t.area[v]}};
+                    if (t.depth.size() == t.size()) n["depth"] = t.depth[v];
+                    if (removed) n["removed"] = c.removed[v] != 0;
+                    nodes.push_back(n);
+                }
+                out["chain"] = nodes;
+                std::cout << out.dump() << "\n";
+            } else {
+                if (!common.quiet)
+                    std::cout << input << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
+                              << (c.kind == spt::TreeKind::Max ? "max" : "min") << "-tree), from the " << src << "\n";
+                std::cout << "node\tlevel\tarea" << (removed ? "\tremoved" : "") << "\n";
+                for (auto v : chain) {
+                    std::cout << v << "\t" << t.level[v] << "\t" << t.area[v];
+                    if (removed) std::cout << "\t" << (c.removed[v] ? "yes" : "no");
+                    std::cout << "\n";
+                }
+            }
+        });
+}
