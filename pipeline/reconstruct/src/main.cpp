@@ -8,7 +8,7 @@
 #include "spt/component_tree.hpp"
 #include "spt/container.hpp"
 #include "spt/image_io.hpp"
-#include "spt/render.hpp"
+#include "spt/render_image.hpp"
 
 namespace {
 
@@ -155,15 +155,7 @@ int main(int argc, char** argv) {
                     for (int c = 0; c < channels; ++c) samples[p * channels + c] = planes.planes[c][p];
                 spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples);
             } else {
-                int channels = 0;
-                const auto samples = spt::planes_to_interleaved(planes, &channels);
-                double lo = 0, hi = 1;
-                const bool from_float = doc.meta.contains("input") && doc.meta["input"].contains("float_range");
-                if (from_float) {
-                    lo = doc.meta["input"]["float_range"][0].get<double>();
-                    hi = doc.meta["input"]["float_range"][1].get<double>();
-                }
-                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+                spt::write_document_image(output, doc, planes);
             }
             const double write_ms = ms_since(start);
             if (timing)

@@ -1,0 +1,392 @@
+// Edit operations: global ones change node flags and levels, local ones the control points.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "spt/container.hpp"
+#include "spt/edit.hpp"
+#include "spt/errors.hpp"
+
+namespace spt::edit {
+namespace {
+
+using Mask = std::vector<std::uint8_t>;
+
+[[noreturn]] void bad(const Script& script, const Operation& op, const std::string& message) {
+    fail(kExitData, script.file + ": " + op.path + ": " + message);
+}
+
+// Builds a Splines array node by node (the structural edits rebuild rather than splice).
+struct SplineBuilder {
+    Splines out;
+    SplineBuilder() {
+        out.node_spline_offset = {0};
+        out.spline_cp_offset = {0};
+    }
+    void add_point(float x, float y, float r) {
+        out.x.push_back(x);
+        out.y.push_back(y);
+        out.r.push_back(r);
+    }
+    // Closes a spline made of the points added since the last one; degree clamped to n - 1
+    // (a clamped B-spline needs n > p). A spline without points is dropped.
+    void end_spline(int degree) {
+        const std::uint32_t first = out.spline_cp_offset.back();
+        const std::uint32_t count = std::uint32_t(out.x.size()) - first;
+        if (count == 0) return;
+        out.degree.push_back(std::uint8_t(std::min<std::uint32_t>(std::uint32_t(degree), count - 1)));
+        out.spline_cp_offset.push_back(std::uint32_t(out.x.size()));
+    }
+    void copy_spline(const Splines& s, std::uint32_t k, float dx = 0, float dy = 0) {
+        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) add_point(s.x[i] + dx, s.y[i] + dy, s.r[i]);
+        end_spline(s.degree[k]);
+    }
+    void end_node() { out.node_spline_offset.push_back(std::uint32_t(out.degree.size())); }
+};
+
+// Per control point: 1 when its node is selected and it lies in the region.
+Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
+    const Splines& s = ch.splines;
+    Mask m(s.x.size(), 0);
+    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+        if (!nodes[n]) continue;
+        for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < s.spline_cp_offset[s.node_spline_offset[n + 1]]; ++i)
+            m[i] = region.contains(s.x[i], s.y[i]);
+    }
+    return m;
+}
+
+// Per spline: 1 when any of its control points is selected.
+Mask spline_mask(const Splines& s, const Mask& points) {
+    Mask m(s.degree.size(), 0);
+    for (std::size_t k = 0; k < m.size(); ++k)
+        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1] && !m[k]; ++i) m[k] = points[i];
+    return m;
+}
+
+std::size_t count(const Mask& m) { return std::size_t(std::count(m.begin(), m.end(), std::uint8_t{1})); }
+
+std::vector<Channel*> target_channels(Document& doc, const Script& script, const Operation& op) {
+    std::vector<Channel*> out;
+    if (op.channels.empty()) {
+        for (auto& c : doc.channels) out.push_back(&c);
+        return out;
+    }
+    for (const std::string& name : op.channels) {
+        auto it = std::find_if(doc.channels.begin(), doc.channels.end(), [&](const Channel& c) { return c.name == name; });
+        if (it == doc.channels.end()) {
+            std::string names;
+            for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
+            bad(script, op, "no channel '" + name + "' (this container has " + names + ")");
+        }
+        if (std::find(out.begin(), out.end(), &*it) == out.end()) out.push_back(&*it);
+    }
+    return out;
+}
+
+void set_removed(Channel& ch, std::uint32_t n, bool removed) {
+    if (ch.removed.empty()) {
+        if (!removed) return;
+        ch.removed.assign(ch.tree.size(), 0);
+    }
+    if (n != 0) ch.removed[n] = removed;  // the root is the background: never removed
+}
+
+// Moves/scales the selected control points in place by an affine map of (x, y) and a radius rule.
+template <class F>
+std::size_t transform_points(Channel& ch, const Mask& points, F&& f) {
+    Splines& s = ch.splines;
+    std::size_t touched = 0;
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!points[i]) continue;
+        double x = s.x[i], y = s.y[i], r = s.r[i];
+        f(x, y, r);
+        s.x[i] = float(x);
+        s.y[i] = float(y);
+        s.r[i] = float(std::max(0.0, r));
+        ++touched;
+    }
+    return touched;
+}
+
+// Inserts (x, y) into the control polygon segment of a touched spline nearest to it.
+std::size_t insert_point(Channel& ch, const Mask& splines, const Operation& op) {
+    const Splines& s = ch.splines;
+    double best = std::numeric_limits<double>::infinity(), best_t = 0;
+    long long best_spline = -1;
+    std::uint32_t best_after = 0;
+    for (std::uint32_t k = 0; k < s.degree.size(); ++k) {
+        if (!splines[k]) continue;
+        const std::uint32_t a = s.spline_cp_offset[k], b = s.spline_cp_offset[k + 1];
+        for (std::uint32_t i = a; i < b; ++i) {
+            const std::uint32_t j = i + 1 < b ? i + 1 : i;
+            const double ex = s.x[j] - s.x[i], ey = s.y[j] - s.y[i], len2 = ex * ex + ey * ey;
+            const double t = len2 > 0 ? std::clamp(((op.at_x - s.x[i]) * ex + (op.at_y - s.y[i]) * ey) / len2, 0.0, 1.0) : 0.0;
+            const double px = s.x[i] + t * ex - op.at_x, py = s.y[i] + t * ey - op.at_y, d = px * px + py * py;
+            if (d < best) best = d, best_spline = k, best_after = i, best_t = t;
+            if (j == i) break;
+        }
+    }
+    if (best_spline < 0) return 0;
+    const std::uint32_t j = std::min(best_after + 1, s.spline_cp_offset[std::size_t(best_spline) + 1] - 1);
+    const float r = op.has_radius ? float(op.radius) : float(s.r[best_after] + best_t * (s.r[j] - s.r[best_after]));
+    Splines& m = ch.splines;
+    const auto at = std::ptrdiff_t(best_after + 1);
+    m.x.insert(m.x.begin() + at, float(op.at_x));
+    m.y.insert(m.y.begin() + at, float(op.at_y));
+    m.r.insert(m.r.begin() + at, r);
+    for (std::size_t k = std::size_t(best_spline) + 1; k < m.spline_cp_offset.size(); ++k) ++m.spline_cp_offset[k];
+    return 1;
+}
+
+// A copy of `source`'s selected nodes (and their touched splines, offset) appended as new
+// nodes under `into`; a copied node whose parent is copied too keeps that parent.
+std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document& source_doc, const Channel& src,
+                        const Mask& nodes, const Mask& splines, std::uint32_t into, const Operation& op,
+                        std::size_t* splines_added) {
+    NodeArrays& t = ch.tree;
+    const NodeArrays& st = src.tree;
+    const std::size_t first_new = t.size();
+    std::vector<std::uint32_t> mapped(st.size(), 0xFFFFFFFFu);
+    SplineBuilder builder;
+    builder.out = ch.splines;
+    const int level_scale = target_doc.bit_depth == source_doc.bit_depth ? 0 : (target_doc.bit_depth > source_doc.bit_depth ? 1 : -1);
+    for (std::uint32_t n = 0; n < st.size(); ++n) {
+        if (!nodes[n]) continue;
+        const std::uint32_t parent = n != 0 && mapped[st.parent[n]] != 0xFFFFFFFFu ? mapped[st.parent[n]] : into;
+        const std::uint32_t id = std::uint32_t(t.size());
+        mapped[n] = id;
+        int level = st.level[n];
+        if (level_scale > 0) level *= 257;
+        if (level_scale < 0) level = (level + 128) / 257;
+        t.parent.push_back(parent);
+        t.level.push_back(std::uint16_t(level));
+        t.area.push_back(st.area[n]);
+        t.perimeter.push_back(st.perimeter[n]);
+        t.depth.push_back(t.depth[parent] + 1);
+        auto shift = [](std::uint32_t v, double d, std::uint32_t limit) {
+            return std::uint32_t(std::clamp(std::lround(double(v) + d), 0l, long(limit)));
+        };
+        t.x0.push_back(shift(st.x0[n], op.dx, target_doc.width));
+        t.x1.push_back(shift(st.x1[n], op.dx, target_doc.width));
+        t.y0.push_back(shift(st.y0[n], op.dy, target_doc.height));
+        t.y1.push_back(shift(st.y1[n], op.dy, target_doc.height));
+        if (!ch.removed.empty()) ch.removed.push_back(0);
+        for (std::uint32_t k = src.splines.node_spline_offset[n]; k < src.splines.node_spline_offset[n + 1]; ++k)
+            if (splines[k]) {
+                builder.copy_spline(src.splines, k, float(op.dx), float(op.dy));
+                ++*splines_added;
+            }
+        builder.end_node();
+    }
+    ch.splines = std::move(builder.out);
+    build_children(t);
+    return t.size() - first_new;
+}
+
+}  // namespace
+
+std::vector<OperationReport> apply_script(Document& doc, const Script& script, SourceCache& sources) {
+    std::vector<OperationReport> reports;
+    const int max_level = doc.bit_depth == 16 ? 65535 : 255;
+    for (const Operation& op : script.operations) {
+        OperationReport report;
+        report.name = op.name;
+        const bool geometric = op.kind >= OpKind::DeletePoints;
+        const std::vector<Channel*> channels = target_channels(doc, script, op);
+
+        const Document* source_doc = nullptr;
+        if (op.kind == OpKind::Paste) {
+            auto it = sources.documents.find(op.source);
+            if (it == sources.documents.end()) {
+                try {
+                    it = sources.documents.emplace(op.source, read_container(op.source)).first;
+                } catch (const Error& e) {
+                    bad(script, op, std::string("cannot paste from it: ") + e.what());
+                }
+            }
+            source_doc = &it->second;
+        }
+
+        for (Channel* chp : channels) {
+            Channel& ch = *chp;
+            const Channel* src = &ch;
+            if (source_doc) {
+                auto it = std::find_if(source_doc->channels.begin(), source_doc->channels.end(),
+                                       [&](const Channel& c) { return c.name == ch.name; });
+                if (it == source_doc->channels.end())
+                    bad(script, op, op.source + " has no channel '" + ch.name + "' (narrow the paste with \"channels\")");
+                if (!it->has_splines) bad(script, op, op.source + ": channel " + ch.name + " has no splines");
+                src = &*it;
+            }
+            if (geometric && !ch.has_splines)
+                bad(script, op, "channel " + ch.name + " has no splines: encode the image (or fit-splines) first");
+
+            const Mask nodes = select_nodes(source_doc ? *source_doc : doc, *src, op.nodes, script.file);
+            const std::size_t selected = count(nodes);
+            report.nodes_selected += selected;
+            const NodeArrays& t = ch.tree;
+
+            switch (op.kind) {
+                case OpKind::Remove:
+                    for (std::uint32_t n = 1; n < t.size(); ++n)
+                        if (nodes[n]) set_removed(ch, n, true);
+                    break;
+                case OpKind::Restore:
+                    for (std::uint32_t n = 1; n < t.size(); ++n)
+                        if (nodes[n]) set_removed(ch, n, false);
+                    break;
+                case OpKind::RemoveSubtree: {
+                    Mask sub = nodes;
+                    for (std::size_t n = 1; n < t.size(); ++n) sub[n] |= sub[t.parent[n]];
+                    for (std::uint32_t n = 1; n < t.size(); ++n)
+                        if (sub[n]) set_removed(ch, n, true);
+                    break;
+                }
+                case OpKind::Keep: {
+                    Mask keep = nodes;
+                    if (op.with_ancestors)
+                        for (std::size_t n = t.size(); n-- > 1;) keep[t.parent[n]] |= keep[n];
+                    for (std::uint32_t n = 1; n < t.size(); ++n)
+                        if (!keep[n]) set_removed(ch, n, true);
+                    break;
+                }
+                case OpKind::SetLevel:
+                    for (std::size_t n = 0; n < t.size(); ++n)
+                        if (nodes[n])
+                            ch.tree.level[n] = std::uint16_t(std::clamp(op.has_level ? op.level : int(t.level[n]) + op.shift, 0, max_level));
+                    break;
+                case OpKind::DeletePoints: {
+                    const Mask points = point_mask(ch, nodes, op.region);
+                    const Splines& s = ch.splines;
+                    SplineBuilder b;
+                    for (std::uint32_t n = 0; n < t.size(); ++n) {
+                        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
+                            bool changed = false;
+                            for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) {
+                                if (points[i]) changed = true;
+                                else b.add_point(s.x[i], s.y[i], s.r[i]);
+                            }
+                            b.end_spline(s.degree[k]);
+                            report.splines_touched += changed;
+                        }
+                        b.end_node();
+                    }
+                    report.points_touched += count(points);
+                    ch.splines = std::move(b.out);
+                    break;
+                }
+                case OpKind::Translate:
+                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double&) {
+                        x += op.dx;
+                        y += op.dy;
+                    });
+                    break;
+                case OpKind::Rotate: {
+                    const double a = op.degrees * std::numbers::pi / 180.0, c = std::cos(a), sn = std::sin(a);
+                    // Image coordinates (y down): positive degrees turn clockwise on screen.
+                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double&) {
+                        const double u = x - op.cx, v = y - op.cy;
+                        x = op.cx + c * u - sn * v;
+                        y = op.cy + sn * u + c * v;
+                    });
+                    break;
+                }
+                case OpKind::Scale: {
+                    const double radius_factor = op.scale_radii ? std::sqrt(std::fabs(op.sx * op.sy)) : 1.0;
+                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double& r) {
+                        x = op.cx + op.sx * (x - op.cx);
+                        y = op.cy + op.sy * (y - op.cy);
+                        r *= radius_factor;
+                    });
+                    break;
+                }
+                case OpKind::ScaleRadii:
+                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region),
+                                                              [&](double&, double&, double& r) { r *= op.factor; });
+                    break;
+                case OpKind::OffsetRadii:
+                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region),
+                                                              [&](double&, double&, double& r) { r += op.offset; });
+                    break;
+                case OpKind::SetDegree: {
+                    const Mask splines = spline_mask(ch.splines, point_mask(ch, nodes, op.region));
+                    Splines& s = ch.splines;
+                    for (std::size_t k = 0; k < splines.size(); ++k)
+                        if (splines[k]) {
+                            s.degree[k] = std::uint8_t(std::min<std::uint32_t>(std::uint32_t(op.degree), s.spline_cp_offset[k + 1] - s.spline_cp_offset[k] - 1));
+                            ++report.splines_touched;
+                        }
+                    break;
+                }
+                case OpKind::InsertPoint: {
+                    const Mask splines = spline_mask(ch.splines, point_mask(ch, nodes, op.region));
+                    const std::size_t inserted = insert_point(ch, splines, op);
+                    report.points_touched += inserted;
+                    report.splines_touched += inserted;
+                    break;
+                }
+                case OpKind::AddSpline: {
+                    const Splines& s = ch.splines;
+                    SplineBuilder b;
+                    for (std::uint32_t n = 0; n < t.size(); ++n) {
+                        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) b.copy_spline(s, k);
+                        if (nodes[n]) {
+                            for (const ControlPoint& p : op.points) b.add_point(p.x, p.y, p.r);
+                            b.end_spline(op.degree);
+                            ++report.splines_touched;
+                            report.points_touched += op.points.size();
+                        }
+                        b.end_node();
+                    }
+                    ch.splines = std::move(b.out);
+                    break;
+                }
+                case OpKind::DeleteSplines:
+                case OpKind::Copy: {
+                    const Mask points = point_mask(ch, nodes, op.region);
+                    const Mask splines = spline_mask(ch.splines, points);
+                    const Splines& s = ch.splines;
+                    SplineBuilder b;
+                    for (std::uint32_t n = 0; n < t.size(); ++n) {
+                        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
+                            const bool keep_original = !splines[k] || (op.kind == OpKind::Copy && !op.cut);
+                            if (keep_original) b.copy_spline(s, k);
+                            if (splines[k] && op.kind == OpKind::Copy) b.copy_spline(s, k, float(op.dx), float(op.dy));
+                        }
+                        b.end_node();
+                    }
+                    report.splines_touched += count(splines);
+                    for (std::size_t k = 0; k < splines.size(); ++k)
+                        if (splines[k]) report.points_touched += s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
+                    ch.splines = std::move(b.out);
+                    break;
+                }
+                case OpKind::Paste: {
+                    const Mask splines = spline_mask(src->splines, point_mask(*src, nodes, op.region));
+                    std::uint32_t into = 0;
+                    if (op.has_into) {
+                        const Mask targets = select_nodes(doc, ch, op.into, script.file);
+                        if (count(targets) != 1)
+                            bad(script, op, "\"into\" selects " + std::to_string(count(targets)) + " nodes in channel " + ch.name +
+                                                "; it must select exactly one");
+                        into = std::uint32_t(std::find(targets.begin(), targets.end(), 1) - targets.begin());
+                    }
+                    report.nodes_added += paste_nodes(doc, ch, *source_doc, *src, nodes, splines, into, op, &report.splines_touched);
+                    break;
+                }
+            }
+            if (geometric) ch.pixel_node.clear();
+        }
+        if (op.require_nonempty && report.nodes_selected == 0)
+            bad(script, op, "the node selection is empty (add \"allow_empty\": true if that is expected)");
+        reports.push_back(report);
+    }
+    doc.lossless = !doc.channels.empty() && std::all_of(doc.channels.begin(), doc.channels.end(), [&](const Channel& c) {
+        return c.pixel_node.size() == std::size_t(doc.width) * doc.height;
+    });
+    doc.edits.push_back(script.canonical);
+    return reports;
+}
+
+}  // namespace spt::edit

@@ -1,0 +1,185 @@
+// Node selectors: per channel, a selector becomes a 0/1 mask over the channel's nodes.
+#include <algorithm>
+#include <cmath>
+
+#include "spt/component_tree.hpp"
+#include "spt/edit.hpp"
+#include "spt/errors.hpp"
+#include "spt/render.hpp"
+
+namespace spt::edit {
+namespace {
+
+using Mask = std::vector<std::uint8_t>;
+
+[[noreturn]] void bad(const std::string& file, const Selector& s, const std::string& message) {
+    fail(kExitData, file + ": " + s.path + ": " + message);
+}
+
+// Pixel extent of a node's shape (inclusive), from its control points: a disc at a curve
+// point (x, y, r) covers pixels with px >= x - r - 0.5, and x - r along the curve is a convex
+// combination of the control points' x - r (same for the other sides).
+struct Extent {
+    double x0, y0, x1, y1;
+    bool empty;
+};
+
+Extent shape_extent(const Channel& ch, std::uint32_t node) {
+    Extent e{1e300, 1e300, -1e300, -1e300, true};
+    if (!ch.has_splines) {
+        const NodeArrays& t = ch.tree;
+        return {double(t.x0[node]), double(t.y0[node]), double(t.x1[node]) - 1, double(t.y1[node]) - 1, false};
+    }
+    const Splines& s = ch.splines;
+    for (std::uint32_t k = s.node_spline_offset[node]; k < s.node_spline_offset[node + 1]; ++k)
+        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) {
+            const double r = double(s.r[i]) + 0.5;
+            e.x0 = std::min(e.x0, double(s.x[i]) - r);
+            e.y0 = std::min(e.y0, double(s.y[i]) - r);
+            e.x1 = std::max(e.x1, double(s.x[i]) + r);
+            e.y1 = std::max(e.y1, double(s.y[i]) + r);
+            e.empty = false;
+        }
+    return e;
+}
+
+bool beyond_or_at(TreeKind kind, int level, int bound) { return kind == TreeKind::Max ? level >= bound : level <= bound; }
+
+double attribute_value(const Document& doc, const NodeArrays& t, std::uint32_t n, Attribute a) {
+    switch (a) {
+        case Attribute::Area: return double(t.area[n]);
+        case Attribute::AreaFraction: return double(t.area[n]) / (double(doc.width) * double(doc.height));
+        case Attribute::Perimeter: return double(t.perimeter[n]);
+        case Attribute::Circularity: return circularity(t, n);
+        case Attribute::Complexity: return complexity(t, n);
+        case Attribute::Level: return double(t.level[n]);
+        case Attribute::Depth: return double(t.depth[n]);
+    }
+    return 0;
+}
+
+// The channel's current levels per pixel (pixel map if present, else rendered from splines).
+std::vector<std::uint16_t> channel_levels(const Document& doc, const Channel& ch) {
+    if (ch.pixel_node.size() == std::size_t(doc.width) * doc.height) return levels_from_pixel_map(ch.tree, ch.pixel_node);
+    if (!ch.has_splines) return std::vector<std::uint16_t>(std::size_t(doc.width) * doc.height, ch.tree.level[0]);
+    return render_channel(ch, int(doc.width), int(doc.height));
+}
+
+}  // namespace
+
+long long smallest_node_at(const Document& doc, const Channel& ch, int x, int y) {
+    if (x < 0 || y < 0 || std::uint32_t(x) >= doc.width || std::uint32_t(y) >= doc.height) return -1;
+    if (ch.pixel_node.size() == std::size_t(doc.width) * doc.height)
+        return ch.pixel_node[std::size_t(y) * doc.width + std::size_t(x)];
+    if (!ch.has_splines) return 0;
+    const PixelRect clip{x, y, x + 1, y + 1};
+    std::vector<SplinePoint> samples;
+    long long best = 0;  // the root holds every pixel
+    for (std::uint32_t n = 1; n < ch.tree.size(); ++n) {
+        if (best > 0 && ch.tree.depth[n] < ch.tree.depth[std::size_t(best)]) continue;
+        const Extent e = shape_extent(ch, n);
+        if (e.empty || x < e.x0 || x > e.x1 || y < e.y0 || y > e.y1) continue;
+        samples.clear();
+        sample_node(ch.splines, n, kDefaultSampleSpacing, clip, samples);
+        for (const SplinePoint& p : samples) {
+            const double r = p.r + 0.5;
+            if (r >= 0 && (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) <= r * r) {
+                best = n;
+                break;
+            }
+        }
+    }
+    return best;
+}
+
+std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, const Selector& s,
+                                       const std::string& file) {
+    const NodeArrays& t = ch.tree;
+    const std::size_t n = t.size();
+    Mask mask(n, 0);
+    switch (s.kind) {
+        case SelectorKind::All:
+            std::fill(mask.begin(), mask.end(), 1);
+            break;
+        case SelectorKind::Ids:
+            for (std::uint32_t id : s.ids) {
+                if (id >= n)
+                    bad(file, s, "node " + std::to_string(id) + " does not exist (channel " + ch.name + " has " +
+                                     std::to_string(n) + " nodes)");
+                mask[id] = 1;
+            }
+            break;
+        case SelectorKind::Pixel: {
+            const int x = int(std::lround(s.x)), y = int(std::lround(s.y));
+            if (x < 0 || y < 0 || std::uint32_t(x) >= doc.width || std::uint32_t(y) >= doc.height)
+                bad(file, s, "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the " +
+                                 std::to_string(doc.width) + "x" + std::to_string(doc.height) + " image");
+            std::uint32_t node = std::uint32_t(smallest_node_at(doc, ch, x, y));
+            if (s.has_at_level) {
+                if (!beyond_or_at(ch.kind, t.level[node], s.at_level)) break;  // the pixel is not that bright/dark
+                while (node != 0 && beyond_or_at(ch.kind, t.level[t.parent[node]], s.at_level)) node = t.parent[node];
+            }
+            mask[node] = 1;
+            break;
+        }
+        case SelectorKind::Descendants: {
+            const Mask base = select_nodes(doc, ch, s.operands[0], file);
+            for (std::size_t i = 1; i < n; ++i) mask[i] = mask[t.parent[i]] | base[t.parent[i]];
+            if (s.include_self)
+                for (std::size_t i = 0; i < n; ++i) mask[i] |= base[i];
+            break;
+        }
+        case SelectorKind::Ancestors: {
+            const Mask base = select_nodes(doc, ch, s.operands[0], file);
+            for (std::size_t i = n; i-- > 1;) mask[t.parent[i]] |= mask[i] | base[i];
+            if (s.include_self)
+                for (std::size_t i = 0; i < n; ++i) mask[i] |= base[i];
+            break;
+        }
+        case SelectorKind::Levels:
+            for (std::size_t i = 0; i < n; ++i) mask[i] = s.levels.contains(t.level[i]);
+            break;
+        case SelectorKind::Where:
+            for (std::uint32_t i = 0; i < n; ++i) {
+                bool all = true;
+                for (const Predicate& p : s.predicates) all = all && p.range.contains(attribute_value(doc, t, i, p.attribute));
+                mask[i] = all;
+            }
+            break;
+        case SelectorKind::Layers: {
+            const auto levels = channel_levels(doc, ch);
+            const auto chosen = select_layers(levels.data(), levels.size(), doc.bit_depth, ch.kind, s.layers, s.interval);
+            for (std::size_t i = 0; i < n; ++i) mask[i] = std::binary_search(chosen.begin(), chosen.end(), t.level[i]);
+            break;
+        }
+        case SelectorKind::Inside:
+            for (std::uint32_t i = 0; i < n; ++i) {
+                const Extent e = shape_extent(ch, i);
+                mask[i] = !e.empty && std::ceil(e.x0) >= s.rect[0] && std::ceil(e.y0) >= s.rect[1] &&
+                          std::floor(e.x1) <= s.rect[2] && std::floor(e.y1) <= s.rect[3];
+            }
+            break;
+        case SelectorKind::Union:
+            for (const Selector& o : s.operands) {
+                const Mask m = select_nodes(doc, ch, o, file);
+                for (std::size_t i = 0; i < n; ++i) mask[i] |= m[i];
+            }
+            break;
+        case SelectorKind::Intersect:
+            std::fill(mask.begin(), mask.end(), 1);
+            for (const Selector& o : s.operands) {
+                const Mask m = select_nodes(doc, ch, o, file);
+                for (std::size_t i = 0; i < n; ++i) mask[i] &= m[i];
+            }
+            break;
+        case SelectorKind::Minus: {
+            mask = select_nodes(doc, ch, s.operands[0], file);
+            const Mask m = select_nodes(doc, ch, s.operands[1], file);
+            for (std::size_t i = 0; i < n; ++i) mask[i] &= std::uint8_t(!m[i]);
+            break;
+        }
+    }
+    return mask;
+}
+
+}  // namespace spt::edit

@@ -1,0 +1,20 @@
+// Whole documents to image files: every channel rendered, colour planes converted back to RGB
+// and float inputs mapped back to their range (shared by reconstruct, edit and the benches).
+#pragma once
+
+#include <string>
+
+#include "spt/document.hpp"
+#include "spt/image_io.hpp"
+#include "spt/render.hpp"
+
+namespace spt {
+
+// All channels rendered from their splines (options.node_subset is ignored here).
+PlaneImage render_document(const Document& doc, const RenderOptions& options = {});
+
+// Writes planes of `doc` as an image: gray / RGB(A) at the document's bit depth, EXR back
+// through the float range recorded in META. Atomic.
+void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes);
+
+}  // namespace spt

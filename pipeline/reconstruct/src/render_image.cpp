@@ -1,0 +1,31 @@
+#include "spt/render_image.hpp"
+
+namespace spt {
+
+PlaneImage render_document(const Document& doc, const RenderOptions& options) {
+    PlaneImage planes;
+    planes.width = doc.width;
+    planes.height = doc.height;
+    planes.bit_depth = doc.bit_depth;
+    RenderOptions all = options;
+    all.node_subset = {};
+    for (const Channel& c : doc.channels) {
+        planes.names.push_back(c.name);
+        planes.planes.push_back(render_channel(c, int(doc.width), int(doc.height), all));
+    }
+    return planes;
+}
+
+void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
+    int channels = 0;
+    const auto samples = planes_to_interleaved(planes, &channels);
+    double lo = 0, hi = 1;
+    const bool from_float = doc.meta.contains("input") && doc.meta["input"].contains("float_range");
+    if (from_float) {
+        lo = doc.meta["input"]["float_range"][0].get<double>();
+        hi = doc.meta["input"]["float_range"][1].get<double>();
+    }
+    write_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+}
+
+}  // namespace spt
