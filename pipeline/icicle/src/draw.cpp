@@ -242,6 +242,14 @@ std::string icicle_svg_body(const IcicleScene& s, const Channel& c) {
     const auto cps = control_point_counts(c);
     const NodeArrays& t = c.tree;
     const IcicleItems& it = s.items;
+    // Nodes folded into each item (runs and flat nodes with no pixel of their own).
+    std::vector<std::uint32_t> fold_offset(it.size() + 1, 0), fold_nodes(it.fold_node.size());
+    for (auto k : it.fold_item) ++fold_offset[k + 1];
+    for (std::size_t k = 0; k < it.size(); ++k) fold_offset[k + 1] += fold_offset[k];
+    {
+        std::vector<std::uint32_t> fill(fold_offset.begin(), fold_offset.end() - 1);
+        for (std::size_t j = 0; j < it.fold_node.size(); ++j) fold_nodes[fill[it.fold_item[j]]++] = it.fold_node[j];
+    }
     std::string out;
     out += "<g id=\"plot\" transform=\"translate(" + std::to_string(s.plot_x) + "," + std::to_string(s.plot_y) + ")\">\n";
     for (std::size_t k = 0; k < it.size(); ++k) {
@@ -267,6 +275,13 @@ std::string icicle_svg_body(const IcicleScene& s, const Channel& c) {
             if (v != s.layout.top) out += " data-parent=\"" + std::to_string(t.parent[v]) + "\"";
             out += " data-level=\"" + std::to_string(t.level[v]) + "\" data-area=\"" + std::to_string(t.area[v]) + "\"";
             title = node_title(s, c, v, skel, cps);
+        }
+        if (fold_offset[k + 1] > fold_offset[k]) {
+            std::string ids;
+            for (std::uint32_t j = fold_offset[k]; j < fold_offset[k + 1]; ++j)
+                ids += (ids.empty() ? "" : " ") + std::to_string(fold_nodes[j]);
+            out += " data-folded=\"" + ids + "\"";
+            title += "\nalso here (no pixel of their own): " + ids + " and their descendants";
         }
         if (s.item_removed[k]) out += " opacity=\"" + fmt(kRemovedAlpha) + "\"";
         out += "><title>" + xml_escape(title) + "</title><rect " + geom + " fill=\"" + hex(s.item_color[k]) + "\"/><rect " +

@@ -38,7 +38,7 @@ double IcicleLayout::y_of_level(std::uint16_t level) const {
 }
 
 IcicleLayout layout_icicle(const NodeArrays& t, TreeKind kind, std::uint32_t top, double width, double height,
-                           double root_band) {
+                           double root_band, double min_item_px) {
     check_tree(t);
     const std::size_t n = t.size();
     if (top >= n) fail(kExitUsage, "node " + std::to_string(top) + " is not in the tree (0.." + std::to_string(n - 1) + ")");
@@ -73,17 +73,24 @@ IcicleLayout layout_icicle(const NodeArrays& t, TreeKind kind, std::uint32_t top
         for (std::size_t i = top + 1; i < n; ++i)
             if (L.in_plot[i]) L.order[fill[t.parent[i]]++] = std::uint32_t(i);
     }
+    // Children at least min_item_px wide first, then the narrower ones (which form one merged
+    // run at the right), each group in spatial order (bbox x0, bbox y0, id).
     const bool has_bbox = t.x0.size() == n && t.y0.size() == n;
-    if (has_bbox)
-        for (std::size_t p = 0; p < n; ++p) {
-            auto b = L.order.begin() + L.order_offset[p], e = L.order.begin() + L.order_offset[p + 1];
-            if (e - b > 1)
-                std::sort(b, e, [&](std::uint32_t a, std::uint32_t c) {
+    const double top_area_px = width / double(std::max<std::uint64_t>(t.area[top], 1));
+    for (std::size_t p = 0; p < n; ++p) {
+        auto b = L.order.begin() + L.order_offset[p], e = L.order.begin() + L.order_offset[p + 1];
+        if (e - b > 1)
+            std::sort(b, e, [&](std::uint32_t a, std::uint32_t c) {
+                const bool na = top_area_px * double(t.area[a]) < min_item_px;
+                const bool nc = top_area_px * double(t.area[c]) < min_item_px;
+                if (na != nc) return nc;
+                if (has_bbox) {
                     if (t.x0[a] != t.x0[c]) return t.x0[a] < t.x0[c];
                     if (t.y0[a] != t.y0[c]) return t.y0[a] < t.y0[c];
-                    return a < c;
-                });
-        }
+                }
+                return a < c;
+            });
+    }
     L.x0.assign(n, 0.0);
     L.x1.assign(n, 0.0);
     L.y0.assign(n, 0.0);
@@ -126,13 +133,14 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
         if (L.kind == TreeKind::Max ? extreme[i] > extreme[p] : extreme[i] < extreme[p]) extreme[p] = extreme[i];
         subtree[p] += subtree[i];
     }
+    std::vector<std::int32_t> item_of(n, -1);
     auto push = [&](double x0, double x1, double y0, double y1, std::uint32_t node, bool merged, std::uint32_t total) {
         const int ix0 = icicle_px(x0), ix1 = icicle_px(x1), iy0 = icicle_px(y0), iy1 = icicle_px(y1);
         if (ix1 <= ix0 || iy1 <= iy0) {
-            // Nothing to see at this size; the members stay in the layout.
             it.members.resize(it.member_offset.back());
-            return;
+            return false;
         }
+        if (!merged) item_of[node] = std::int32_t(it.node.size());
         it.x0.push_back(ix0);
         it.x1.push_back(ix1);
         it.y0.push_back(iy0);
@@ -141,6 +149,7 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
         it.merged.push_back(merged ? 1 : 0);
         it.merged_total.push_back(total);
         it.member_offset.push_back(std::uint32_t(it.members.size()));
+        return true;
     };
     // Visit wide nodes top-down; a node is drawn on its own when at least min_item_px wide.
     std::vector<std::uint32_t> stack{L.top};
@@ -152,12 +161,21 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
         stack.pop_back();
         const std::uint32_t b = L.order_offset[p], e = L.order_offset[p + 1];
         std::uint32_t k = b;
+        std::int32_t last_item = item_of[p];  // the item left of the next child (or the parent's)
         wide.clear();
         while (k < e) {
             const std::uint32_t c = L.order[k];
             if (L.x1[c] - L.x0[c] >= min_item_px) {
                 it.members.push_back(c);
-                push(L.x0[c], L.x1[c], L.y0[c], L.y1[c], c, false, 1);
+                if (push(L.x0[c], L.x1[c], L.y0[c], L.y1[c], c, false, 1)) {
+                    last_item = std::int32_t(it.node.size() - 1);
+                } else if (item_of[p] >= 0) {
+                    // Less than a pixel tall (a small level step): folded into the item above.
+                    item_of[c] = item_of[p];
+                    it.fold_item.push_back(std::uint32_t(item_of[p]));
+                    it.fold_node.push_back(c);
+                    it.merged_total[std::size_t(item_of[p])] += 1;
+                }
                 wide.push_back(c);
                 ++k;
                 continue;
@@ -167,6 +185,7 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
             std::uint16_t ext = extreme[c];
             const double x0 = L.x0[c];
             double x1 = L.x1[c];
+            const std::uint32_t run_begin = k;
             for (; k < e; ++k) {
                 const std::uint32_t m = L.order[k];
                 if (L.x1[m] - L.x0[m] >= min_item_px) break;
@@ -176,7 +195,23 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
                 if (t.area[m] > t.area[largest]) largest = m;
                 if (L.kind == TreeKind::Max ? extreme[m] > ext : extreme[m] < ext) ext = extreme[m];
             }
-            push(x0, x1, L.y0[c], L.y_of_level(ext), largest, true, total);
+            // A run narrower than a pixel still gets one column when that column is free (the
+            // next sibling starts further right, or none follows) and inside the parent.
+            double draw_x1 = x1;
+            if (icicle_px(x1) == icicle_px(x0)) {
+                const int col = icicle_px(x0);
+                const bool free_right = k == e || icicle_px(L.x0[L.order[k]]) > col;
+                if (free_right && col + 1 <= icicle_px(L.x1[p])) draw_x1 = double(col) + 1.0;
+            }
+            if (!push(x0, draw_x1, L.y0[c], L.y_of_level(ext), largest, true, total) && last_item >= 0) {
+                // No free pixel column: the run is folded into the item on its left (the
+                // previous sibling, or the parent), whose SVG title lists it.
+                for (std::uint32_t j = run_begin; j < k; ++j) {
+                    it.fold_item.push_back(std::uint32_t(last_item));
+                    it.fold_node.push_back(L.order[j]);
+                }
+                it.merged_total[std::size_t(last_item)] += total;
+            }
         }
         // Depth-first, left to right (reverse push so the leftmost child pops first).
         for (auto w = wide.rbegin(); w != wide.rend(); ++w) stack.push_back(*w);

@@ -143,7 +143,7 @@ IcicleScene build_icicle_scene(const Channel& channel, const IcicleOptions& o) {
     s.legend_w = std::min(256, s.plot_w / 2);
     s.legend_h = 10;
     const double band = std::clamp(std::floor(s.plot_h / 40.0 + 0.5), 4.0, 16.0);
-    s.layout = layout_icicle(channel.tree, channel.kind, o.zoom, s.plot_w, s.plot_h, band);
+    s.layout = layout_icicle(channel.tree, channel.kind, o.zoom, s.plot_w, s.plot_h, band, o.min_item_px);
     s.items = icicle_items(s.layout, channel.tree, o.min_item_px);
     s.attribute = node_attribute(channel, o.color_by);
     const std::size_t n = channel.tree.size();

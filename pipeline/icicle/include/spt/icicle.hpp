@@ -5,13 +5,16 @@
 //  - the top node (the root, or the --zoom node) spans the full width, in a band of
 //    `root_band` px at the top ending at its own level;
 //  - every other node n sits under its parent p: x-range of width W * area[n] / area[top],
-//    children packed left to right from the parent's left edge in the order (bbox x0, bbox y0,
-//    id); y-range from y(level[p]) to y(level[n]), where
+//    children packed left to right from the parent's left edge: first those at least
+//    `min_item_px` wide, then the narrower ones, each group in spatial order (bbox x0, bbox y0,
+//    id), so that the narrow ones form one run at the right; y-range from y(level[p]) to y(level[n]), where
 //    y(l) = root_band + (H - root_band) * |l - level[top]| / max |level - level[top]| over the
 //    subtree (levels grow downwards for a max-tree, shrink for a min-tree).
 // Drawing (PNG and SVG alike): integer pixel edges px(x) = floor(x + 0.5), so shared edges stay
 // shared and rectangles never overlap. Children narrower than `min_item_px` are merged, per run
-// of consecutive narrow siblings, into one item spanning the run's x-range and from the parent's
+// of consecutive narrow siblings, into one item spanning the run's x-range (at least the one
+// pixel column after the run's left edge when that column is free; otherwise the run is folded
+// into the item on its left) and from the parent's
 // level to the extreme level reached in the run's subtrees (never dropped: every node keeps its
 // exact layout, and the SVG title of a merged item lists its nodes). No borders: each item is
 // filled with an HSV base colour whose V is replaced by the cushion b(u) * b(v), b the cubic
@@ -46,7 +49,7 @@ struct IcicleLayout {
 
 // Throws spt::Error(kExitData) on a malformed tree (sizes, parent order), kExitUsage on a bad top.
 IcicleLayout layout_icicle(const NodeArrays& tree, TreeKind kind, std::uint32_t top, double width, double height,
-                           double root_band);
+                           double root_band, double min_item_px = 1.0);
 
 // Pixel edge of an exact coordinate (half up).
 int icicle_px(double x);
@@ -59,6 +62,10 @@ struct IcicleItems {
     std::vector<std::uint32_t> member_offset;  // CSR over items: the run's sibling nodes (1 for a plain item)
     std::vector<std::uint32_t> members;
     std::vector<std::uint32_t> merged_total;   // nodes represented (run members and all their descendants)
+    // Runs with no free pixel column, folded into the item on their left (previous sibling or
+    // parent), and wide nodes less than a pixel tall, folded into the item above (their
+    // children are still drawn): pairs (item, node), in drawing order.
+    std::vector<std::uint32_t> fold_item, fold_node;
     std::size_t size() const { return node.size(); }
 };
 
