@@ -1,0 +1,291 @@
+// Manifest parsing, input expansion, option canonicalization, hashing.
+#include <fcntl.h>
+#include <glob.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <xxhash.h>
+
+#include "spt/errors.hpp"
+#include "spt/make.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace spt::make {
+
+std::uint64_t hash_bytes(const void* data, std::size_t size, std::uint64_t seed) { return XXH64(data, size, seed); }
+
+std::uint64_t hash_file(const std::string& path, std::uint64_t* size_out) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail(errno == ENOENT ? kExitNoInput : kExitIo, path + ": cannot open: " + std::strerror(errno));
+    XXH64_state_t* state = XXH64_createState();
+    XXH64_reset(state, 0);
+    std::vector<char> buffer(1 << 20);
+    std::uint64_t total = 0;
+    for (;;) {
+        const ssize_t n = ::read(fd, buffer.data(), buffer.size());
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            XXH64_freeState(state);
+            ::close(fd);
+            fail(kExitIo, path + ": read error: " + std::strerror(err));
+        }
+        if (n == 0) break;
+        XXH64_update(state, buffer.data(), std::size_t(n));
+        total += std::uint64_t(n);
+    }
+    ::close(fd);
+    const std::uint64_t h = XXH64_digest(state);
+    XXH64_freeState(state);
+    if (size_out) *size_out = total;
+    return h;
+}
+
+std::string hex16(std::uint64_t v) {
+    static const char* digits = "0123456789abcdef";
+    std::string s(16, '0');
+    for (int i = 15; i >= 0; --i, v >>= 4) s[std::size_t(i)] = digits[v & 15];
+    return s;
+}
+
+namespace {
+
+[[noreturn]] void bad(const std::string& source, const std::string& where, const std::string& what) {
+    fail(kExitData, source + ": " + where + ": " + what);
+}
+
+std::string resolve(const std::string& base, const std::string& p) {
+    if (p.empty() || fs::path(p).is_absolute() || base.empty()) return p;
+    return (fs::path(base) / p).lexically_normal().string();
+}
+
+void check_options(const json& o, const std::string& source, const std::string& where) {
+    if (!o.is_object()) bad(source, where, "must be an object of option names");
+    for (const auto& [k, v] : o.items()) {
+        bool ok = !k.empty() && k[0] >= 'a' && k[0] <= 'z';
+        for (char c : k) ok = ok && ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-');
+        if (!ok) bad(source, where + "/" + k, "option names are lower-case long flags without dashes, e.g. \"min-area\"");
+        static const std::set<std::string> reserved = {"output", "o", "threads", "j", "quiet", "q", "help", "version", "timing"};
+        if (reserved.count(k)) bad(source, where + "/" + k, "is set by the driver");
+        if (!(v.is_boolean() || v.is_number() || v.is_string()))
+            bad(source, where + "/" + k, "value must be a boolean, number or string");
+    }
+}
+
+const std::set<std::string> kImageExtensions = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".pgm", ".ppm", ".pnm", ".pbm",
+                                                ".bmp", ".exr", ".webp", ".gif", ".hdr", ".tga", ".dpx", ".jp2"};
+
+bool is_image_name(const fs::path& p) {
+    std::string e = p.extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return kImageExtensions.count(e) > 0;
+}
+
+bool has_wildcard(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
+
+}  // namespace
+
+Manifest parse_manifest(const json& doc, const std::string& source, const std::string& base_dir) {
+    Manifest m;
+    m.source = source;
+    if (!doc.is_object()) bad(source, "/", "a manifest is a JSON object");
+    static const std::set<std::string> known = {"$schema", "version", "inputs", "output", "cache", "encode", "edits",
+                                                "reconstruct", "icicle", "outputs"};
+    for (const auto& [k, v] : doc.items())
+        if (!known.count(k)) bad(source, "/" + k, "unknown key");
+    if (doc.contains("version") && !(doc["version"].is_number_integer() && doc["version"].get<int>() == 1))
+        bad(source, "/version", "only version 1 is known");
+    if (!doc.contains("inputs") || !doc["inputs"].is_array() || doc["inputs"].empty())
+        bad(source, "/inputs", "a non-empty array of inputs is required");
+    int index = 0;
+    for (const auto& e : doc["inputs"]) {
+        const std::string where = "/inputs/" + std::to_string(index++);
+        InputSpec in;
+        if (e.is_string()) {
+            in.path = resolve(base_dir, e.get<std::string>());
+        } else if (e.is_object()) {
+            int kinds = 0;
+            for (const auto& [k, v] : e.items()) {
+                if (k == "path" || k == "folder" || k == "glob" || k == "list") {
+                    if (!v.is_string() || v.get<std::string>().empty()) bad(source, where + "/" + k, "must be a non-empty string");
+                    ++kinds;
+                    in.path = resolve(base_dir, v.get<std::string>());
+                    in.kind = k == "path" ? InputSpec::File : k == "folder" ? InputSpec::Folder : k == "glob" ? InputSpec::Glob : InputSpec::List;
+                } else if (k == "recursive") {
+                    if (!v.is_boolean()) bad(source, where + "/recursive", "must be a boolean");
+                    in.recursive = v.get<bool>();
+                } else if (k == "encode") {
+                    check_options(v, source, where + "/encode");
+                    in.encode = v;
+                } else {
+                    bad(source, where + "/" + k, "unknown key (known: path, folder, glob, list, recursive, encode)");
+                }
+            }
+            if (kinds != 1) bad(source, where, "needs exactly one of path, folder, glob, list");
+        } else {
+            bad(source, where, "an input is a string or an object");
+        }
+        m.inputs.push_back(in);
+    }
+    if (doc.contains("output")) {
+        if (!doc["output"].is_string()) bad(source, "/output", "must be a string");
+        m.out_dir = resolve(base_dir, doc["output"].get<std::string>());
+    }
+    if (doc.contains("cache")) {
+        if (!doc["cache"].is_string()) bad(source, "/cache", "must be a string");
+        m.cache_dir = resolve(base_dir, doc["cache"].get<std::string>());
+    }
+    if (doc.contains("encode")) {
+        check_options(doc["encode"], source, "/encode");
+        m.encode = doc["encode"];
+    }
+    if (doc.contains("edits")) {
+        if (!doc["edits"].is_array()) bad(source, "/edits", "must be an array of edit script paths");
+        for (std::size_t i = 0; i < doc["edits"].size(); ++i) {
+            const auto& s = doc["edits"][i];
+            if (!s.is_string() || s.get<std::string>().empty()) bad(source, "/edits/" + std::to_string(i), "must be a path");
+            m.edits.push_back(resolve(base_dir, s.get<std::string>()));
+        }
+    }
+    if (doc.contains("reconstruct")) {
+        check_options(doc["reconstruct"], source, "/reconstruct");
+        m.reconstruct = doc["reconstruct"];
+    }
+    if (doc.contains("icicle")) {
+        check_options(doc["icicle"], source, "/icicle");
+        m.icicle = doc["icicle"];
+    }
+    if (doc.contains("outputs")) {
+        const json& o = doc["outputs"];
+        if (!o.is_object()) bad(source, "/outputs", "must be an object");
+        for (const auto& [k, v] : o.items()) {
+            if (k == "containers" || k == "rebuilt" || k == "icicles") {
+                if (!v.is_boolean()) bad(source, "/outputs/" + k, "must be a boolean");
+                (k == "containers" ? m.containers : k == "rebuilt" ? m.rebuilt : m.icicles) = v.get<bool>();
+            } else if (k == "report") {
+                if (!v.is_string() || v.get<std::string>().empty()) bad(source, "/outputs/report", "must be a file name");
+                m.report = v.get<std::string>();
+            } else {
+                bad(source, "/outputs/" + k, "unknown output (known: containers, rebuilt, icicles, report)");
+            }
+        }
+    }
+    return m;
+}
+
+Manifest load_manifest(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(kExitNoInput, path + ": cannot open manifest: " + std::strerror(errno));
+    json doc;
+    try {
+        doc = json::parse(in);
+    } catch (const json::parse_error& e) {
+        fail(kExitData, path + ": not valid JSON: " + e.what());
+    }
+    const std::string base = fs::path(path).parent_path().string();
+    Manifest m = parse_manifest(doc, path, base.empty() ? "." : base);
+    if (m.out_dir.empty()) m.out_dir = resolve(base.empty() ? "." : base, "out");
+    return m;
+}
+
+std::vector<std::string> options_to_args(const json& options, const std::string& where) {
+    std::vector<std::string> args;
+    std::map<std::string, json> sorted;
+    for (const auto& [k, v] : options.items()) sorted[k] = v;
+    for (const auto& [k, v] : sorted) {
+        if (v.is_boolean()) {
+            if (v.get<bool>()) args.push_back("--" + k);
+        } else if (v.is_string()) {
+            args.push_back("--" + k);
+            args.push_back(v.get<std::string>());
+        } else if (v.is_number()) {
+            args.push_back("--" + k);
+            args.push_back(v.dump());
+        } else {
+            fail(kExitData, where + ": option " + k + " must be a boolean, number or string");
+        }
+    }
+    return args;
+}
+
+std::vector<Image> expand_inputs(const Manifest& m) {
+    std::vector<Image> images;
+    std::set<std::string> seen;
+    auto add = [&](const std::string& path, const json& overrides) {
+        const std::string key = fs::path(path).lexically_normal().string();
+        if (!seen.insert(key).second) return;
+        Image im;
+        im.path = key;
+        im.name = fs::path(key).stem().string();
+        im.encode = m.encode;
+        for (const auto& [k, v] : overrides.items()) im.encode[k] = v;
+        images.push_back(std::move(im));
+    };
+    const std::string where = m.source.empty() ? std::string("splinetree-make") : m.source;
+    for (const auto& in : m.inputs) {
+        InputSpec::Kind kind = in.kind;
+        if (kind == InputSpec::Auto) {
+            std::error_code ec;
+            if (has_wildcard(in.path) && !fs::exists(in.path, ec)) kind = InputSpec::Glob;
+            else if (fs::is_directory(in.path, ec)) kind = InputSpec::Folder;
+            else kind = InputSpec::File;
+        }
+        std::vector<std::string> found;
+        if (kind == InputSpec::File) {
+            found.push_back(in.path);  // a missing file is reported as that image's failure
+        } else if (kind == InputSpec::Folder) {
+            std::error_code ec;
+            if (!fs::is_directory(in.path, ec)) fail(kExitNoInput, in.path + ": not a folder");
+            if (in.recursive) {
+                for (auto it = fs::recursive_directory_iterator(in.path, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+                    if (it->is_regular_file() && is_image_name(it->path())) found.push_back(it->path().string());
+            } else {
+                for (auto it = fs::directory_iterator(in.path, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+                    if (it->is_regular_file() && is_image_name(it->path())) found.push_back(it->path().string());
+            }
+            if (ec) fail(kExitIo, in.path + ": cannot list: " + ec.message());
+        } else if (kind == InputSpec::Glob) {
+            glob_t g{};
+            const int rc = ::glob(in.path.c_str(), 0, nullptr, &g);
+            if (rc == 0)
+                for (std::size_t i = 0; i < g.gl_pathc; ++i) found.push_back(g.gl_pathv[i]);
+            globfree(&g);
+            if (rc != 0 && rc != GLOB_NOMATCH) fail(kExitIo, in.path + ": glob failed");
+        } else {
+            std::ifstream list(in.path);
+            if (!list) fail(kExitNoInput, in.path + ": cannot open list file: " + std::strerror(errno));
+            const std::string base = fs::path(in.path).parent_path().string();
+            std::string line;
+            while (std::getline(list, line)) {
+                while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
+                std::size_t start = line.find_first_not_of(" \t");
+                if (start == std::string::npos || line[start] == '#') continue;
+                found.push_back(resolve(base.empty() ? "." : base, line.substr(start)));
+            }
+        }
+        std::sort(found.begin(), found.end());
+        for (const auto& f : found) add(f, in.encode);
+    }
+    std::sort(images.begin(), images.end(), [](const Image& a, const Image& b) { return a.path < b.path; });
+    std::map<std::string, std::string> names;
+    for (const auto& im : images) {
+        auto [it, inserted] = names.emplace(im.name, im.path);
+        if (!inserted)
+            fail(kExitUsage, where + ": inputs " + it->second + " and " + im.path + " share the name '" + im.name +
+                                 "' (their outputs would collide)");
+    }
+    for (auto& im : images) check_options(im.encode, where, im.path + ": encode");
+    return images;
+}
+
+}  // namespace spt::make

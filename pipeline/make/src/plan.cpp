@@ -1,0 +1,168 @@
+// The DAG of steps per image, and the stage tools (lookup and identity).
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+
+#include "spt/errors.hpp"
+#include "spt/make.hpp"
+
+namespace fs = std::filesystem;
+
+namespace spt::make {
+
+const char* stage_name(Stage s) {
+    switch (s) {
+        case Stage::Encode: return "encode";
+        case Stage::Edit: return "edit";
+        case Stage::Reconstruct: return "reconstruct";
+        case Stage::Icicle: return "icicle";
+        case Stage::Metrics: return "metrics";
+    }
+    return "?";
+}
+
+bool is_threaded(Stage s) { return s == Stage::Encode || s == Stage::Edit || s == Stage::Reconstruct || s == Stage::Icicle; }
+
+std::string tool_program(Stage s) {
+    return is_threaded(s) ? std::string("splinetree-") + stage_name(s) : std::string("splinetree-make-metrics");
+}
+
+fs::path report_path(const Manifest& m) {
+    const fs::path r(m.report);
+    return r.is_absolute() ? r : fs::path(m.out_dir) / r;
+}
+
+fs::path report_files_dir(const Manifest& m) {
+    const fs::path r = report_path(m);
+    return r.parent_path() / (r.stem().string() + "_files");
+}
+
+int Plan::encode_of(int image) const {
+    for (std::size_t i = 0; i < steps.size(); ++i)
+        if (steps[i].image == image && steps[i].stage == Stage::Encode) return int(i);
+    return -1;
+}
+
+Plan build_plan(const Manifest& m, std::vector<Image> images, const std::vector<bool>& selected) {
+    Plan plan;
+    plan.images = std::move(images);
+    const std::size_t n = plan.images.size();
+    plan.final_container.assign(n, -1);
+    plan.rebuilt.assign(n, -1);
+    plan.icicle.assign(n, -1);
+    plan.metrics.assign(n, -1);
+    const fs::path out(m.out_dir);
+    const bool report = !m.report.empty();
+    const fs::path files = report_files_dir(m);
+    auto add = [&](Step s) {
+        plan.steps.push_back(std::move(s));
+        return int(plan.steps.size()) - 1;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!selected[i]) continue;
+        const Image& im = plan.images[i];
+        Step enc{Stage::Encode, int(i), {}, true, {}, options_to_args(im.encode, im.path), ".spt", {}, 0};
+        // Larger inputs first (longest job first shortens the run); ties keep input order.
+        enc.priority = int(std::min<std::uint64_t>(im.size / 1024, 1u << 30));
+        int container = add(enc);
+        if (!m.edits.empty()) {
+            Step ed{Stage::Edit, int(i), {container}, false, m.edits, {}, ".spt", {}, (1 << 30) + 1};
+            container = add(ed);
+        }
+        plan.final_container[i] = container;
+        if (m.containers) plan.steps[std::size_t(container)].publish.push_back({(out / (im.name + ".spt")).string()});
+        if (m.rebuilt || report) {
+            Step rc{Stage::Reconstruct, int(i), {container}, false, {}, options_to_args(m.reconstruct, "reconstruct"),
+                    ".png", {}, (1 << 30) + 2};
+            if (m.rebuilt) rc.publish.push_back({(out / (im.name + ".rebuilt.png")).string()});
+            plan.rebuilt[i] = add(rc);
+        }
+        if (m.icicles || report) {
+            if (m.icicles || !find_tool("splinetree-icicle").empty()) {
+                Step ic{Stage::Icicle, int(i), {container}, false, {}, options_to_args(m.icicle, "icicle"), ".png", {},
+                        (1 << 30) + 2};
+                if (m.icicles) ic.publish.push_back({(out / (im.name + ".icicle.png")).string()});
+                else ic.publish.push_back({(files / (im.name + ".icicle.png")).string()});
+                plan.icicle[i] = add(ic);
+            }
+        }
+        if (report) {
+            Step me{Stage::Metrics, int(i), {plan.rebuilt[i]}, true, {}, {"--thumbnail-size", "160"}, ".json", {}, (1 << 30) + 3};
+            plan.metrics[i] = add(me);
+        }
+    }
+    return plan;
+}
+
+std::string find_tool(const std::string& program) {
+    std::error_code ec;
+    const auto self = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        const auto beside = self.parent_path() / program;
+        if (::access(beside.c_str(), X_OK) == 0) return beside.string();
+    }
+    const char* path = std::getenv("PATH");
+    std::string p = path ? path : "";
+    std::size_t start = 0;
+    while (start <= p.size()) {
+        std::size_t end = p.find(':', start);
+        if (end == std::string::npos) end = p.size();
+        const std::string dir = p.substr(start, end - start);
+        if (!dir.empty()) {
+            const auto candidate = fs::path(dir) / program;
+            if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+        }
+        start = end + 1;
+    }
+    return "";
+}
+
+Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo) {
+    Tool t;
+    t.path = path;
+    struct stat st {};
+    std::string stamp;
+    if (::stat(path.c_str(), &st) == 0)
+        stamp = std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) + ":" + std::to_string(st.st_size) + ":" +
+                std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+    if (memo && !stamp.empty() && memo->contains(path)) {
+        const auto& e = (*memo)[path];
+        if (e.value("stamp", "") == stamp && e.contains("version") && (!hash_binary || e.contains("binary"))) {
+            t.version = e["version"].get<std::string>();
+            t.container = e.value("container", "");
+            t.identity = t.version;
+            if (hash_binary) t.identity += " binary:" + e["binary"].get<std::string>();
+            return t;
+        }
+    }
+    const std::string command = "'" + path + "' --version 2>/dev/null";
+    FILE* pipe = ::popen(command.c_str(), "r");
+    if (!pipe) fail(kExitIo, path + ": cannot run --version");
+    std::array<char, 512> buffer{};
+    std::string out;
+    while (std::fgets(buffer.data(), int(buffer.size()), pipe)) out += buffer.data();
+    const int status = ::pclose(pipe);
+    if (status != 0 || out.empty()) fail(kExitIo, path + ": --version failed");
+    t.version = out.substr(0, out.find('\n'));
+    const auto w = t.version.find("writes ");
+    if (w != std::string::npos) {
+        std::size_t e = w + 7;
+        while (e < t.version.size() && (std::isdigit(static_cast<unsigned char>(t.version[e])) || t.version[e] == '.')) ++e;
+        t.container = t.version.substr(w + 7, e - w - 7);
+    }
+    t.identity = t.version;
+    const std::string binary = hash_binary ? hex16(hash_file(path)) : "";
+    if (hash_binary) t.identity += " binary:" + binary;
+    if (memo && !stamp.empty()) {
+        nlohmann::json e{{"stamp", stamp}, {"version", t.version}, {"container", t.container}};
+        if (hash_binary) e["binary"] = binary;
+        (*memo)[path] = e;
+    }
+    return t;
+}
+
+}  // namespace spt::make

@@ -1,0 +1,728 @@
+// Keys, the content-addressed cache, the scheduler (subprocesses and in-process steps), the
+// journal and the progress display.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "spt/errors.hpp"
+#include "spt/make.hpp"
+
+#ifndef SPLINETREE_VERSION
+#define SPLINETREE_VERSION "0.0.0"
+#endif
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace spt::make {
+
+
+void hash_images(std::vector<Image>& images) {
+    for (auto& im : images) {
+        try {
+            im.hash = hex16(hash_file(im.path, &im.size));
+        } catch (const Error& e) {
+            im.error = e.what();
+            im.exit_code = e.exit_code;
+        }
+    }
+}
+
+std::vector<bool> select_shard(const std::vector<Image>& images, int index, int count) {
+    std::vector<std::pair<std::string, std::size_t>> keys;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+        const std::string id = images[i].name + "\n" + (images[i].hash.empty() ? images[i].path : images[i].hash);
+        keys.emplace_back(hex16(hash_bytes(id.data(), id.size())), i);
+    }
+    std::sort(keys.begin(), keys.end());
+    std::vector<bool> selected(images.size(), false);
+    for (std::size_t k = 0; k < keys.size(); ++k)
+        if (int(k % std::size_t(count)) == index) selected[keys[k].second] = true;
+    return selected;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string host_name() {
+    char buffer[256] = {};
+    if (::gethostname(buffer, sizeof buffer - 1) != 0) return "host";
+    std::string h = buffer;
+    for (char& c : h)
+        if (c == '/' || c == '.') c = '_';
+    return h.empty() ? "host" : h;
+}
+
+void make_dirs(const fs::path& p) {
+    std::error_code ec;
+    fs::create_directories(p, ec);
+    if (ec && !fs::is_directory(p)) fail(kExitCantCreate, p.string() + ": cannot create folder: " + ec.message());
+}
+
+// Writes `text` to `path` through a temporary name and a rename.
+void write_atomic(const fs::path& path, const std::string& text, const std::string& tag) {
+    const fs::path tmp = path.parent_path() / ("." + path.filename().string() + "." + tag + ".tmp");
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) fail(kExitCantCreate, tmp.string() + ": cannot create");
+        out << text;
+        out.flush();
+        if (!out) fail(kExitIo, tmp.string() + ": write failed");
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        fail(kExitCantCreate, path.string() + ": cannot rename into place");
+    }
+}
+
+void copy_atomic(const fs::path& from, const fs::path& to, const fs::path& tmp_dir, const std::string& tag) {
+    make_dirs(to.parent_path());
+    const fs::path tmp = tmp_dir / (to.filename().string() + "." + tag);
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
+    if (ec) fail(kExitCantCreate, to.string() + ": cannot copy from the cache: " + ec.message());
+    fs::permissions(tmp, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read, ec);
+    fs::rename(tmp, to, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        fail(kExitCantCreate, to.string() + ": cannot rename into place: " + ec.message());
+    }
+}
+
+struct Cache {
+    fs::path root;     // CACHE/v1
+    fs::path objects, tmp, locks;
+    std::string tag;   // host.pid: names of this driver's temporary files
+
+    fs::path object(const std::string& key, const std::string& ext) const { return objects / key.substr(0, 2) / (key + ext); }
+    fs::path meta(const std::string& key) const { return objects / key.substr(0, 2) / (key + ".entry"); }
+
+    // A valid entry: its metadata (published last) names the object's size and hash, and they match.
+    bool lookup(const std::string& key, const std::string& ext, StepResult& r) const {
+        std::ifstream in(meta(key), std::ios::binary);
+        if (!in) return false;
+        json m;
+        try {
+            m = json::parse(in);
+            const fs::path obj = object(key, ext);
+            std::uint64_t size = 0;
+            const std::string hash = hex16(hash_file(obj.string(), &size));
+            if (size != m.at("size").get<std::uint64_t>() || hash != m.at("hash").get<std::string>()) return false;
+            r.object = obj.string();
+            r.hash = hash;
+            r.size = size;
+            r.ms = m.value("ms", 0.0);
+            r.threads = m.value("threads", 1);
+            return true;
+        } catch (...) {
+            return false;
+        }
+    }
+};
+
+// Removes temporary folders left by dead drivers of this host (a killed run).
+void clean_stale(const fs::path& dir, const std::string& host) {
+    std::error_code ec;
+    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        // name = HOST.PID.rest
+        const auto dot1 = name.find('.');
+        if (dot1 == std::string::npos || name.substr(0, dot1) != host) continue;
+        const auto dot2 = name.find('.', dot1 + 1);
+        const std::string pid_text = name.substr(dot1 + 1, dot2 == std::string::npos ? std::string::npos : dot2 - dot1 - 1);
+        char* end = nullptr;
+        const long pid = std::strtol(pid_text.c_str(), &end, 10);
+        if (pid <= 0 || *end != '\0') continue;
+        if (::kill(pid_t(pid), 0) == 0 || errno == EPERM) continue;  // alive
+        std::error_code rm;
+        fs::remove_all(it->path(), rm);
+    }
+}
+
+std::string last_line(const fs::path& log) {
+    std::ifstream in(log);
+    std::string line, last;
+    while (std::getline(in, line))
+        if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+    return last;
+}
+
+struct Job {
+    int step = -1;
+    std::string key;
+    int threads = 1;
+};
+
+struct Done {
+    int step;
+    StepResult result;
+};
+
+// Runs a program with stdout/stderr to `log`; returns the exit code (128+signal when killed).
+int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const pid_t parent = ::getpid();
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) return kExitCantCreate;
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+        ::close(fd);
+        return kExitIo;
+    }
+    if (pid == 0) {
+        // Child: only async-signal-safe calls. Die with the driver (kill -9 of a run).
+        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (::getppid() != parent) ::_exit(127);
+        const int devnull = ::open("/dev/null", O_RDONLY);
+        if (devnull >= 0) ::dup2(devnull, 0);
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::execv(args[0], args.data());
+        ::_exit(127);
+    }
+    ::close(fd);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0)
+        if (errno != EINTR) return kExitIo;
+    if (WIFEXITED(status)) return WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+    return kExitIo;
+}
+
+struct Progress {
+    bool tty = false, quiet = false;
+    int total = 0, finished = 0, to_run = 0, ran = 0, failed = 0;
+    Clock::time_point start = Clock::now();
+    std::string last;
+
+    static std::string duration(double s) {
+        char b[32];
+        if (s < 60) std::snprintf(b, sizeof b, "%.0fs", s);
+        else if (s < 3600) std::snprintf(b, sizeof b, "%dm%02ds", int(s) / 60, int(s) % 60);
+        else std::snprintf(b, sizeof b, "%dh%02dm", int(s) / 3600, int(s) % 3600 / 60);
+        return b;
+    }
+    void bar(const std::string& running) {
+        if (quiet || !tty) return;
+        const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+        const double rate = elapsed > 0 ? ran / elapsed : 0;
+        const int left = std::max(0, to_run - ran - failed);
+        const int width = 24;
+        const int filled = total ? int(std::lround(double(width) * finished / total)) : width;
+        std::string b = "[" + std::string(std::size_t(filled), '#') + std::string(std::size_t(width - filled), '.') + "] ";
+        char text[160];
+        std::snprintf(text, sizeof text, "%d/%d steps  %.2f/s  ETA %s", finished, total, rate,
+                      rate > 0 ? duration(left / rate).c_str() : "?");
+        b += text;
+        if (failed) b += "  " + std::to_string(failed) + " failed";
+        if (!running.empty()) b += "  " + running;
+        if (b.size() > 110) b.resize(110);
+        std::cerr << "\r\033[K" << b << std::flush;
+    }
+    void line(const std::string& text) {
+        if (quiet) return;
+        if (tty) std::cerr << "\r\033[K";
+        std::cerr << text << "\n";
+    }
+    void error(const std::string& text) {
+        if (tty && !quiet) std::cerr << "\r\033[K";
+        std::cerr << text << "\n";
+    }
+    void finish() {
+        if (tty && !quiet) std::cerr << "\r\033[K" << std::flush;
+    }
+};
+
+std::string fmt_ms(double ms) {
+    char b[32];
+    std::snprintf(b, sizeof b, ms < 1000 ? "%.0f ms" : "%.2f s", ms < 1000 ? ms : ms / 1000);
+    return b;
+}
+
+}  // namespace
+
+RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
+    const auto t0 = Clock::now();
+    RunSummary summary;
+    const std::size_t n = plan.steps.size();
+    summary.results.assign(n, {});
+    auto& results = summary.results;
+
+    // Tools of the stages in the plan.
+    // Tools of the stages in the plan (their probes are remembered in the cache, by stat stamp).
+    const fs::path tools_memo_path = fs::path(m.cache_dir) / "v1" / "tools.json";
+    json memo = json::object();
+    {
+        std::ifstream in(tools_memo_path);
+        if (in) try {
+                memo = json::parse(in);
+            } catch (...) {
+                memo = json::object();
+            }
+        if (!memo.is_object()) memo = json::object();
+    }
+    const std::string memo_before = memo.dump();
+    std::map<Stage, Tool> tools;
+    std::map<std::string, Tool> by_program;
+    for (const auto& s : plan.steps) {
+        if (tools.count(s.stage)) continue;
+        const std::string program = tool_program(s.stage);
+        if (!by_program.count(program)) {
+            const std::string path = find_tool(program);
+            if (path.empty())
+                fail(kExitNoInput, (m.source.empty() ? std::string("splinetree-make") : m.source) + ": needs " + program +
+                                       " (not found beside splinetree-make nor on PATH)");
+            by_program[program] = probe_tool(path, o.hash_binaries, &memo);
+        }
+        tools[s.stage] = by_program[program];
+    }
+
+    // The cache and the output folder's private area (journal, temporaries).
+    const std::string host = host_name();
+    Cache cache;
+    cache.root = fs::path(m.cache_dir) / "v1";
+    cache.objects = cache.root / "objects";
+    cache.tmp = cache.root / "tmp";
+    cache.locks = cache.root / "locks";
+    cache.tag = host + "." + std::to_string(::getpid());
+    const fs::path state_dir = fs::path(m.out_dir) / ".splinetree-make";
+    const fs::path out_tmp = state_dir / "tmp" / cache.tag;
+    const std::string shard_tag = o.shard_count > 1 ? "-shard" + std::to_string(o.shard_index) + "of" + std::to_string(o.shard_count) : "";
+    const fs::path journal_path = state_dir / ("journal" + shard_tag + ".log");
+    if (!o.dry_run) {
+        make_dirs(cache.objects);
+        make_dirs(cache.tmp);
+        make_dirs(cache.locks);
+        make_dirs(out_tmp);
+        clean_stale(cache.tmp, host);
+        clean_stale(state_dir / "tmp", host);
+        make_dirs(out_tmp);
+        if (memo.dump() != memo_before) write_atomic(tools_memo_path, memo.dump(1) + "\n", cache.tag);
+    }
+
+    Progress progress;
+    progress.tty = o.progress_tty;
+    progress.quiet = o.quiet;
+    progress.total = int(n);
+
+    // The journal of the previous run: did it stop half-way?
+    std::ofstream journal;
+    if (!o.dry_run) {
+        std::ifstream old(journal_path);
+        std::string line, first;
+        int done_before = 0;
+        bool ended = true, any = false;
+        while (std::getline(old, line)) {
+            any = true;
+            if (line.rfind("begin ", 0) == 0) {
+                ended = false;
+                done_before = 0;
+                first = line;
+            } else if (line.rfind("done ", 0) == 0) {
+                ++done_before;
+            } else if (line.rfind("end ", 0) == 0) {
+                ended = true;
+            }
+        }
+        if (any && !ended)
+            progress.line("splinetree-make: resuming an interrupted run (" + std::to_string(done_before) +
+                          " steps had finished; their results come from the cache)");
+        write_atomic(journal_path, "begin pid " + std::to_string(::getpid()) + " steps " + std::to_string(n) + "\n", cache.tag);
+        journal.open(journal_path, std::ios::app);
+    }
+    auto log_journal = [&](const std::string& text) {
+        if (!journal) return;
+        journal << text << "\n";
+        journal.flush();
+    };
+
+    auto step_label = [&](int i) {
+        const Step& s = plan.steps[std::size_t(i)];
+        return std::string(stage_name(s.stage)) + " " + plan.images[std::size_t(s.image)].path;
+    };
+
+    // Key of a step whose inputs are all known.
+    auto key_of = [&](int i) {
+        const Step& s = plan.steps[std::size_t(i)];
+        const Image& im = plan.images[std::size_t(s.image)];
+        json k;
+        k["stage"] = stage_name(s.stage);
+        k["tool"] = tools.at(s.stage).identity;
+        if (!tools.at(s.stage).container.empty()) k["container"] = tools.at(s.stage).container;
+        k["params"] = s.args;
+        json inputs = json::array();
+        if (s.uses_image) inputs.push_back(im.hash);
+        for (int d : s.deps) inputs.push_back(results[std::size_t(d)].hash);
+        json scripts = json::array();
+        for (const auto& f : s.extra_files) {
+            std::string h;
+            try {
+                h = hex16(hash_file(f));
+            } catch (const Error&) {
+                h = "missing";
+            }
+            inputs.push_back(h);
+            scripts.push_back(fs::path(f).filename().string());
+        }
+        k["inputs"] = inputs;
+        if (s.stage == Stage::Encode) k["name"] = fs::path(im.path).filename().string();
+        if (!scripts.empty()) k["scripts"] = scripts;
+        k["ext"] = s.ext;
+        const std::string text = k.dump();
+        return hex16(hash_bytes(text.data(), text.size()));
+    };
+
+    // Publishing a result: copy into the output folder unless the same bytes are there already.
+    auto publish = [&](int i) {
+        const Step& s = plan.steps[std::size_t(i)];
+        for (const auto& p : s.publish) {
+            std::error_code ec;
+            if (fs::exists(p.path, ec)) {
+                try {
+                    std::uint64_t size = 0;
+                    const std::string h = hex16(hash_file(p.path, &size));
+                    if (size == results[std::size_t(i)].size && h == results[std::size_t(i)].hash) continue;
+                } catch (const Error&) {
+                }
+            }
+            copy_atomic(results[std::size_t(i)].object, p.path, out_tmp, cache.tag);
+            ++summary.published;
+        }
+    };
+
+    // ---- dry run: what would run -------------------------------------------------------------
+    if (o.dry_run) {
+        int would = 0, fresh = 0, publish_count = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const Step& s = plan.steps[i];
+            const Image& im = plan.images[std::size_t(s.image)];
+            bool known = im.error.empty() || !s.uses_image;
+            for (int d : s.deps) known = known && results[std::size_t(d)].state == StepResult::Cached;
+            if (!im.error.empty() && s.stage == Stage::Encode) {
+                std::cout << "would fail: " << step_label(int(i)) << ": " << im.error << "\n";
+                ++would;
+                continue;
+            }
+            if (known) {
+                const std::string key = key_of(int(i));
+                if (cache.lookup(key, s.ext, results[i])) {
+                    results[i].state = StepResult::Cached;
+                    ++fresh;
+                    for (const auto& p : s.publish) {
+                        std::error_code ec;
+                        bool same = false;
+                        if (fs::exists(p.path, ec)) {
+                            try {
+                                std::uint64_t size = 0;
+                                same = hex16(hash_file(p.path, &size)) == results[i].hash && size == results[i].size;
+                            } catch (const Error&) {
+                            }
+                        }
+                        if (!same) {
+                            std::cout << "would update: " << p.path << " (cached " << stage_name(s.stage) << ")\n";
+                            ++publish_count;
+                        }
+                    }
+                    continue;
+                }
+                std::cout << "would run: " << step_label(int(i)) << " (key " << key << ")\n";
+            } else {
+                std::cout << "would run: " << step_label(int(i)) << " (after its inputs)\n";
+            }
+            ++would;
+        }
+        std::cout << "splinetree-make: " << would << " step" << (would == 1 ? "" : "s") << " would run, " << fresh
+                  << " up to date, " << publish_count << " output" << (publish_count == 1 ? "" : "s") << " to update\n";
+        summary.ran = would;
+        summary.cached = fresh;
+        return summary;
+    }
+
+    // ---- the scheduler -----------------------------------------------------------------------
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::deque<Done> done_queue;
+    std::vector<std::thread> threads(n);
+    std::atomic<int> sequence{0};
+
+    auto run_job = [&](Job job) {
+        const Step& s = plan.steps[std::size_t(job.step)];
+        const Image& im = plan.images[std::size_t(s.image)];
+        StepResult r;
+        r.key = job.key;
+        r.threads = job.threads;
+        const fs::path lock_path = cache.locks / (job.key + ".lock");
+        const int lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (lock_fd >= 0)
+            while (::flock(lock_fd, LOCK_EX) != 0 && errno == EINTR) {
+            }
+        const fs::path job_dir = cache.tmp / (cache.tag + "." + std::to_string(sequence++));
+        try {
+            if (cache.lookup(job.key, s.ext, r)) {  // another driver made it while we waited
+                r.state = StepResult::Cached;
+            } else {
+                make_dirs(job_dir);
+                const fs::path out = job_dir / ("result" + s.ext);
+                const auto start = Clock::now();
+                {
+                    std::vector<std::string> argv{tools.at(s.stage).path};
+                    if (s.uses_image) argv.push_back(im.path);
+                    for (int d : s.deps) argv.push_back(results[std::size_t(d)].object);
+                    for (const auto& f : s.extra_files) argv.push_back(f);
+                    argv.insert(argv.end(), {"-o", out.string()});
+                    argv.insert(argv.end(), s.args.begin(), s.args.end());
+                    argv.push_back("-q");
+                    if (is_threaded(s.stage)) argv.insert(argv.end(), {"-j", std::to_string(job.threads)});
+                    const fs::path log = job_dir / "log";
+                    const int code = spawn_and_wait(argv, log);
+                    if (code != 0) {
+                        std::string why = last_line(log);
+                        if (code == 127 && why.empty()) why = "cannot run " + argv[0];
+                        if (code > 128) why = "killed by signal " + std::to_string(code - 128) + (why.empty() ? "" : ": " + why);
+                        fail(code > 128 || code == 127 ? kExitIo : code, why.empty() ? "exit code " + std::to_string(code) : why);
+                    }
+                }
+                r.ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+                if (!fs::exists(out)) fail(kExitIo, "no output was written");
+                r.hash = hex16(hash_file(out.string(), &r.size));
+                // Publish into the cache: the object first, then its metadata (the commit point).
+                const fs::path obj = cache.object(job.key, s.ext);
+                make_dirs(obj.parent_path());
+                std::error_code ec;
+                fs::rename(out, obj, ec);
+                if (ec) fail(kExitCantCreate, obj.string() + ": cannot publish into the cache: " + ec.message());
+                json meta{{"key", job.key}, {"stage", stage_name(s.stage)}, {"name", im.name}, {"size", r.size},
+                          {"hash", r.hash}, {"ms", std::round(r.ms * 10) / 10}, {"threads", job.threads}};
+                write_atomic(cache.meta(job.key), meta.dump() + "\n", cache.tag);
+                r.object = obj.string();
+                r.state = StepResult::Ran;
+            }
+        } catch (const Error& e) {
+            r.state = StepResult::Failed;
+            r.exit_code = e.exit_code;
+            r.error = e.what();
+        } catch (const std::exception& e) {
+            r.state = StepResult::Failed;
+            r.exit_code = kExitIo;
+            r.error = e.what();
+        }
+        std::error_code ec;
+        fs::remove_all(job_dir, ec);
+        if (lock_fd >= 0) ::close(lock_fd);  // releases the lock
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            done_queue.push_back({job.step, std::move(r)});
+        }
+        cv.notify_one();
+    };
+
+    const int slots = std::max(1, o.jobs);
+    int free_slots = slots;
+    std::vector<int> slots_of(n, 0);
+    std::vector<bool> started(n, false);
+    std::vector<int> ready;      // steps whose keys are known and that are not cached
+    std::map<int, std::string> keys;
+    bool stop = false;
+    int running = 0;
+    std::vector<std::string> failures;
+
+    auto settle = [&](int i) {  // a step became Cached / Ran / Failed / Skipped
+        ++progress.finished;
+        const StepResult& r = results[std::size_t(i)];
+        if (r.state == StepResult::Cached) ++summary.cached;
+        if (r.state == StepResult::Ran) ++summary.ran;
+        if (r.state == StepResult::Skipped) ++summary.skipped;
+        if (r.state == StepResult::Failed) ++summary.failed;
+    };
+
+    // Resolves every step whose inputs are known: cached, failed upstream, or ready to run.
+    auto advance = [&]() {
+        bool changed = true;
+        while (changed) {
+            changed = false;
+            for (std::size_t i = 0; i < n; ++i) {
+                if (results[i].state != StepResult::Pending || started[i]) continue;
+                if (std::find(ready.begin(), ready.end(), int(i)) != ready.end()) continue;
+                const Step& s = plan.steps[i];
+                const Image& im = plan.images[std::size_t(s.image)];
+                bool inputs_known = true, upstream_failed = false;
+                for (int d : s.deps) {
+                    const auto st = results[std::size_t(d)].state;
+                    if (st == StepResult::Failed || st == StepResult::Skipped) upstream_failed = true;
+                    else if (st != StepResult::Cached && st != StepResult::Ran) inputs_known = false;
+                }
+                if (s.uses_image && !im.error.empty()) {
+                    if (s.stage == Stage::Encode) {
+                        results[i].state = StepResult::Failed;
+                        results[i].exit_code = im.exit_code;
+                        results[i].error = im.error;
+                        failures.push_back(im.path + ": " + stage_name(s.stage) + " failed: " + im.error);
+                        progress.error("splinetree-make: " + failures.back());
+                        log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path);
+                    } else {
+                        results[i].state = StepResult::Skipped;
+                    }
+                    settle(int(i));
+                    changed = true;
+                    continue;
+                }
+                if (upstream_failed) {
+                    results[i].state = StepResult::Skipped;
+                    settle(int(i));
+                    changed = true;
+                    continue;
+                }
+                if (!inputs_known) continue;
+                const std::string key = key_of(int(i));
+                results[i].key = key;
+                if (cache.lookup(key, s.ext, results[i])) {
+                    results[i].state = StepResult::Cached;
+                    try {
+                        publish(int(i));
+                    } catch (const Error& e) {
+                        results[i].state = StepResult::Failed;
+                        results[i].exit_code = e.exit_code;
+                        results[i].error = e.what();
+                        failures.push_back(im.path + ": " + e.what());
+                        progress.error("splinetree-make: " + failures.back());
+                    }
+                    settle(int(i));
+                    changed = true;
+                } else {
+                    keys[int(i)] = key;
+                    ready.push_back(int(i));
+                    ++progress.to_run;
+                }
+            }
+        }
+        // Highest priority first; ties in plan order (deterministic).
+        std::stable_sort(ready.begin(), ready.end(), [&](int a, int b) {
+            return plan.steps[std::size_t(a)].priority > plan.steps[std::size_t(b)].priority;
+        });
+    };
+
+    auto running_label = [&]() {
+        std::string text;
+        int count = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            if (started[i] && results[i].state == StepResult::Pending) {
+                if (count++ < 2) text += (text.empty() ? "" : ", ") + std::string(stage_name(plan.steps[i].stage)) + " " +
+                                         plan.images[std::size_t(plan.steps[i].image)].name;
+            }
+        if (count > 2) text += ", ...";
+        return text;
+    };
+
+    advance();
+    progress.bar("");
+    while (true) {
+        // Dispatch: spare threads go to the stage tools' own -j (per-node parallelism) when there
+        // are fewer runnable steps than workers.
+        while (!stop && free_slots > 0 && !ready.empty()) {
+            const int i = ready.front();
+            ready.erase(ready.begin());
+            const Step& s = plan.steps[std::size_t(i)];
+            int give = 1;
+            if (is_threaded(s.stage)) give = std::max(1, free_slots / int(ready.size() + 1));
+            free_slots -= give;
+            slots_of[std::size_t(i)] = give;
+            started[std::size_t(i)] = true;
+            ++running;
+            log_journal("start " + std::string(stage_name(s.stage)) + " " + plan.images[std::size_t(s.image)].path + " " + keys[i]);
+            threads[std::size_t(i)] = std::thread(run_job, Job{i, keys[i], give});
+        }
+        if (running == 0) break;
+        progress.bar(running_label());
+        Done d;
+        {
+            std::unique_lock<std::mutex> lock(mutex);
+            cv.wait(lock, [&] { return !done_queue.empty(); });
+            d = std::move(done_queue.front());
+            done_queue.pop_front();
+        }
+        threads[std::size_t(d.step)].join();
+        --running;
+        free_slots += slots_of[std::size_t(d.step)];
+        const Step& s = plan.steps[std::size_t(d.step)];
+        const Image& im = plan.images[std::size_t(s.image)];
+        results[std::size_t(d.step)] = std::move(d.result);
+        StepResult& r = results[std::size_t(d.step)];
+        if (r.state == StepResult::Failed) {
+            failures.push_back(im.path + ": " + stage_name(s.stage) + " failed (exit " + std::to_string(r.exit_code) + "): " + r.error);
+            progress.error("splinetree-make: " + failures.back());
+            log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path + " " + r.key);
+            if (!o.keep_going) stop = true;
+        } else {
+            try {
+                publish(d.step);
+            } catch (const Error& e) {
+                r.state = StepResult::Failed;
+                r.exit_code = e.exit_code;
+                r.error = e.what();
+                failures.push_back(im.path + ": " + e.what());
+                progress.error("splinetree-make: " + failures.back());
+            }
+            if (r.state == StepResult::Ran) {
+                ++progress.ran;
+                log_journal("done " + std::string(stage_name(s.stage)) + " " + im.path + " " + r.key);
+                if (!progress.tty)
+                    progress.line("splinetree-make: [" + std::to_string(progress.finished + 1) + "/" + std::to_string(n) + "] " +
+                                  stage_name(s.stage) + " " + im.path + " (" + fmt_ms(r.ms) +
+                                  (r.threads > 1 ? ", " + std::to_string(r.threads) + " threads" : "") + ")");
+            }
+        }
+        if (r.state == StepResult::Failed) ++progress.failed;
+        settle(d.step);
+        if (!stop) advance();
+    }
+    progress.finish();
+
+    // Steps never started (stopped early) count as skipped.
+    for (std::size_t i = 0; i < n; ++i)
+        if (results[i].state == StepResult::Pending) {
+            results[i].state = StepResult::Skipped;
+            ++summary.skipped;
+        }
+    std::vector<bool> image_failed(plan.images.size(), false);
+    for (std::size_t i = 0; i < n; ++i)
+        if (results[i].state == StepResult::Failed || results[i].state == StepResult::Skipped)
+            image_failed[std::size_t(plan.steps[i].image)] = true;
+    summary.failed_images = int(std::count(image_failed.begin(), image_failed.end(), true));
+    // Exit code: that of the first failure in plan order.
+    for (std::size_t i = 0; i < n && summary.exit_code == 0; ++i)
+        if (results[i].state == StepResult::Failed) summary.exit_code = results[i].exit_code ? results[i].exit_code : kExitIo;
+    if (summary.exit_code == 0 && summary.skipped) summary.exit_code = kExitIo;
+    summary.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    summary.failures = failures;
+    log_journal(std::string("end ") + (summary.exit_code == 0 ? "ok" : "failed"));
+    std::error_code ec;
+    fs::remove_all(out_tmp, ec);
+    return summary;
+}
+
+}  // namespace spt::make
