@@ -220,10 +220,15 @@ std::vector<std::string> options_to_args(const json& options, const std::string&
 
 std::vector<Image> expand_inputs(const Manifest& m) {
     std::vector<Image> images;
-    std::set<std::string> seen;
+    std::map<std::string, std::size_t> seen;
     auto add = [&](const std::string& path, const json& overrides) {
         const std::string key = fs::path(path).lexically_normal().string();
-        if (!seen.insert(key).second) return;
+        // A path listed again (e.g. a folder, then one of its images with options): later options win.
+        if (auto it = seen.find(key); it != seen.end()) {
+            for (const auto& [k, v] : overrides.items()) images[it->second].encode[k] = v;
+            return;
+        }
+        seen.emplace(key, images.size());
         Image im;
         im.path = key;
         im.name = fs::path(key).stem().string();

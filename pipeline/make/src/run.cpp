@@ -699,6 +699,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (r.state == StepResult::Failed) ++progress.failed;
         settle(d.step);
         if (!stop) advance();
+        progress.bar(running_label());
     }
     progress.finish();
 

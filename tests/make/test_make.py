@@ -1,0 +1,382 @@
+"""End-to-end tests of `splinetree make` (run by ctest; SPLINETREE_BIN = build/bin).
+
+Small scaled copies of scikit-image's sample images, the compact preset, so that the whole file
+runs in well under a minute."""
+import filecmp
+import glob
+import json
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+import unittest
+
+import numpy as np
+from skimage import io, metrics, transform
+
+BIN = os.environ.get("SPLINETREE_BIN", "build/bin")
+DATA = "/usr/lib/python3/dist-packages/skimage/data"
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+MAKE = os.path.join(BIN, "splinetree-make")
+NAMES = ["camera", "coins", "astronaut", "horse", "moon", "coffee"]
+
+
+def scaled(name, size):
+    a = io.imread(os.path.join(DATA, name + ".png"))
+    if a.ndim == 3 and a.shape[2] == 4:
+        a = a[..., :3]
+    h, w = a.shape[:2]
+    s = size / max(h, w)
+    b = transform.resize(a, (max(1, round(h * s)), max(1, round(w * s))), anti_aliasing=True, preserve_range=True)
+    return np.clip(np.round(b), 0, 255).astype(np.uint8)
+
+
+def write_images(folder, names=NAMES, size=64):
+    os.makedirs(folder, exist_ok=True)
+    for n in names:
+        io.imsave(os.path.join(folder, n + ".png"), scaled(n, size), check_contrast=False)
+
+
+def make(*args, check=True, cwd=None):
+    r = subprocess.run([MAKE, *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    if check and r.returncode != 0:
+        raise AssertionError(f"splinetree-make {' '.join(map(str, args))} failed ({r.returncode}):\n{r.stderr}")
+    return r
+
+
+def ran_lines(stderr):
+    """The steps a run executed: 'STAGE PATH' from its '[i/n] STAGE PATH (time)' lines."""
+    out = []
+    for line in stderr.splitlines():
+        if line.startswith("splinetree-make: [") and "] " in line:
+            rest = line.split("] ", 1)[1]
+            out.append(rest.rsplit(" (", 1)[0])
+    return out
+
+
+def outputs(folder):
+    """Relative paths of the published outputs (not the driver's private folders, not the report)."""
+    found = []
+    for dirpath, dirnames, filenames in os.walk(folder):
+        dirnames[:] = [d for d in dirnames if not d.startswith(".splinetree-")]
+        for f in filenames:
+            found.append(os.path.relpath(os.path.join(dirpath, f), folder))
+    return sorted(found)
+
+
+def assert_same_outputs(test, a, b, ignore=("report.json", "report.html")):
+    fa = [f for f in outputs(a) if f not in ignore]
+    fb = [f for f in outputs(b) if f not in ignore]
+    test.assertEqual(fa, fb)
+    test.assertTrue(fa)
+    for f in fa:
+        test.assertTrue(filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False), f"{f} differs")
+
+
+class Workdir(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, *parts):
+        return os.path.join(self.dir, *parts)
+
+    def manifest(self, doc, name="pipeline.json"):
+        p = self.path(name)
+        with open(p, "w") as f:
+            json.dump(doc, f)
+        return p
+
+
+class SecondRunDoesNothing(Workdir):
+    def test_short_form_then_rerun(self):
+        write_images(self.path("img"), NAMES[:3])
+        first = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-j2")
+        self.assertEqual(sorted(ran_lines(first.stderr)), sorted(f"encode {self.path('img', n + '.png')}" for n in NAMES[:3]))
+        self.assertEqual(outputs(self.path("out")), sorted(n + ".spt" for n in NAMES[:3]))
+        stamps = {f: os.stat(self.path("out", f)).st_mtime_ns for f in outputs(self.path("out"))}
+        second = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-j2")
+        print(second.stderr)
+        self.assertEqual(ran_lines(second.stderr), [])
+        self.assertIn("nothing to do: all 3 steps up to date", second.stderr)
+        self.assertEqual(stamps, {f: os.stat(self.path("out", f)).st_mtime_ns for f in outputs(self.path("out"))})
+        dry = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-n")
+        self.assertIn("0 steps would run, 3 up to date", dry.stdout)
+        # A deleted output comes back from the cache without running anything.
+        os.remove(self.path("out", "coins.spt"))
+        third = make(self.path("img"), "--out", self.path("out"), "--preset", "compact")
+        self.assertEqual(ran_lines(third.stderr), [])
+        self.assertIn("1 outputs restored", third.stderr)
+        self.assertTrue(os.path.exists(self.path("out", "coins.spt")))
+
+
+class ParameterChange(Workdir):
+    def base(self):
+        return {"version": 1, "inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
+                "outputs": {"containers": True, "rebuilt": True}}
+
+    def test_only_affected_steps_rerun(self):
+        write_images(self.path("img"), NAMES[:2])
+        doc = self.base()
+        first = make(self.manifest(doc), "-j2")
+        self.assertEqual(len(ran_lines(first.stderr)), 4)
+        # A reconstruct option: the rebuilds rerun, the encodes are reused.
+        doc["reconstruct"] = {"interpolate": True}
+        dry = make(self.manifest(doc), "-n")
+        self.assertIn("2 steps would run, 2 up to date", dry.stdout)
+        second = make(self.manifest(doc), "-j2")
+        print(second.stderr)
+        self.assertEqual(sorted(l.split()[0] for l in ran_lines(second.stderr)), ["reconstruct"] * 2)
+        # One image's encode option: only that image's encode and rebuild rerun.
+        doc["inputs"] = [{"path": "img/camera.png", "encode": {"saliency": 0.8}}, "img"]
+        third = make(self.manifest(doc), "-j2")
+        self.assertEqual(sorted(ran_lines(third.stderr)), sorted([f"encode {self.path('img', 'camera.png')}",
+                                                                   f"reconstruct {self.path('img', 'camera.png')}"]))
+        # A changed image: its steps only.
+        io.imsave(self.path("img", "coins.png"), 255 - scaled("coins", 64), check_contrast=False)
+        fourth = make(self.manifest(doc), "-j2")
+        self.assertEqual(sorted(ran_lines(fourth.stderr)), sorted([f"encode {self.path('img', 'coins.png')}",
+                                                                    f"reconstruct {self.path('img', 'coins.png')}"]))
+        # Back to the first parameters: everything comes from the cache.
+        fifth = make(self.manifest(self.base()), "-j2")
+        self.assertEqual(ran_lines(fifth.stderr), [f"reconstruct {self.path('img', 'coins.png')}"])
+
+    def test_edit_script_change_reuses_the_encode(self):
+        if not os.path.exists(os.path.join(BIN, "splinetree-edit")):
+            self.skipTest(f"{BIN}/splinetree-edit is not built: edit steps untested")
+        write_images(self.path("img"), NAMES[:2])
+        script = {"splinetree_edit": 1, "operations": [{"op": "set_level", "nodes": "all", "shift": 10, "allow_empty": True}]}
+        with open(self.path("edit.json"), "w") as f:
+            json.dump(script, f)
+        doc = self.base()
+        doc["edits"] = ["edit.json"]
+        first = make(self.manifest(doc), "-j2")
+        self.assertEqual(sorted(l.split()[0] for l in ran_lines(first.stderr)), ["edit"] * 2 + ["encode"] * 2 + ["reconstruct"] * 2)
+        script["operations"][0]["shift"] = 20
+        with open(self.path("edit.json"), "w") as f:
+            json.dump(script, f)
+        second = make(self.manifest(doc), "-j2")
+        print(second.stderr)
+        self.assertEqual(sorted(l.split()[0] for l in ran_lines(second.stderr)), ["edit"] * 2 + ["reconstruct"] * 2)
+
+
+class CorruptImage(Workdir):
+    def test_bad_image_reported_rest_complete(self):
+        write_images(self.path("img"), NAMES[:2])
+        with open(self.path("img", "broken.png"), "wb") as f:
+            f.write(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+        r = make(self.path("img"), self.path("img", "missing.png"), "--out", self.path("out"), "--preset", "compact",
+                 "-j2", check=False)
+        print(r.stderr)
+        self.assertEqual(r.returncode, 65)
+        self.assertIn("broken.png", r.stderr)
+        self.assertIn("missing.png", r.stderr)
+        self.assertIn("2 of 4 images failed", r.stderr)
+        self.assertEqual(outputs(self.path("out")), sorted(n + ".spt" for n in NAMES[:2]))
+        # --stop: no new steps after the first failure, still a non-zero exit.
+        r = make(self.path("img", "broken.png"), "--out", self.path("out2"), "--preset", "compact", "-S", check=False)
+        self.assertEqual(r.returncode, 65)
+
+
+class KillAndResume(Workdir):
+    def test_kill_9_then_rerun_is_byte_identical(self):
+        write_images(self.path("img"), NAMES[:4], size=96)
+        doc = {"inputs": ["img"], "output": "killed", "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
+        m = self.manifest(doc)
+        p = subprocess.Popen([MAKE, m, "-j2"], stderr=subprocess.PIPE, text=True)
+        seen = 0
+        for line in p.stderr:
+            if "] encode " in line:
+                seen += 1
+                if seen == 2:
+                    break
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        p.stderr.close()
+        self.assertLess(len(outputs(self.path("killed"))), 8, "the run was not interrupted")
+        time.sleep(0.2)  # the children die with the driver (PR_SET_PDEATHSIG)
+        again = make(m, "-j2")
+        print(again.stderr)
+        self.assertIn("resuming an interrupted run", again.stderr)
+        self.assertLess(len(ran_lines(again.stderr)), 8)
+        clean = make(self.manifest(dict(doc, output="clean"), "clean.json"), "-j2", "--cache", self.path("cache2"))
+        self.assertEqual(len(ran_lines(clean.stderr)), 8)
+        assert_same_outputs(self, self.path("killed"), self.path("clean"))
+        # Nothing half-written is left behind: no temporaries in the cache or the output folder.
+        leftovers = glob.glob(self.path("killed", ".splinetree-cache", "v1", "tmp", "*")) + \
+            glob.glob(self.path("killed", ".splinetree-make", "tmp", "*"))
+        self.assertEqual(leftovers, [])
+
+
+class Shards(Workdir):
+    def test_two_shards_equal_one_run(self):
+        write_images(self.path("img"), NAMES[:4])
+        doc = {"inputs": ["img"], "output": "sharded", "cache": "shared-cache", "encode": {"preset": "compact"}}
+        m = self.manifest(doc)
+        a = make(m, "--shard", "0/2", "-j2")
+        b = make(m, "--shard", "1/2", "-j2")
+        ra, rb = ran_lines(a.stderr), ran_lines(b.stderr)
+        self.assertTrue(ra and rb)
+        self.assertEqual(set(ra) & set(rb), set())
+        self.assertEqual(len(ra) + len(rb), 4)
+        whole = make(self.manifest(dict(doc, output="whole", cache="own-cache"), "whole.json"), "-j2")
+        assert_same_outputs(self, self.path("sharded"), self.path("whole"))
+        # The unsharded run over the shared cache finds everything done.
+        after = make(m, "-j2")
+        self.assertIn("nothing to do", after.stderr)
+        # Deterministic slices; bad shard specs are usage errors.
+        self.assertEqual(ra, ran_lines(make(m, "--shard", "0/2", "--cache", self.path("c3"), "--out", self.path("o3")).stderr))
+        for bad in ("2/2", "x", "1/0", "-1/2"):
+            self.assertEqual(make(m, "--shard", bad, check=False).returncode, 64, bad)
+
+
+class ConcurrentDrivers(Workdir):
+    def test_two_drivers_one_cache(self):
+        write_images(self.path("img"), NAMES[:3])
+        cache = self.path("cache")
+        procs = [subprocess.Popen([MAKE, self.path("img"), "--out", self.path(f"out{k}"), "--cache", cache,
+                                   "--preset", "compact", "-j2"], stderr=subprocess.PIPE, text=True) for k in range(2)]
+        errs = [p.communicate()[1] for p in procs]
+        self.assertEqual([p.returncode for p in procs], [0, 0], errs)
+        assert_same_outputs(self, self.path("out0"), self.path("out1"))
+        # Each key was computed once (the other driver waited on its lock and found it cached).
+        self.assertEqual(len(ran_lines(errs[0])) + len(ran_lines(errs[1])), 3, errs)
+        third = make(self.path("img"), "--out", self.path("out2"), "--cache", cache, "--preset", "compact")
+        self.assertEqual(ran_lines(third.stderr), [])
+
+
+class Report(Workdir):
+    def test_report_and_ssim_against_skimage(self):
+        write_images(self.path("img"), ["camera", "astronaut"], size=96)
+        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
+               "outputs": {"rebuilt": True, "report": "report.html"}}
+        make(self.manifest(doc), "-j2")
+        with open(self.path("out", "report.json")) as f:
+            rep = json.load(f)
+        self.assertEqual([e["name"] for e in rep["images"]], ["astronaut", "camera"])
+        for e in rep["images"]:
+            self.assertEqual(e["status"], "ok")
+            a = io.imread(self.path("img", e["name"] + ".png"))
+            b = io.imread(self.path("out", e["name"] + ".rebuilt.png"))
+            ref = metrics.structural_similarity(a, b, gaussian_weights=True, sigma=1.5, use_sample_covariance=False,
+                                                data_range=255, channel_axis=2 if a.ndim == 3 else None)
+            self.assertAlmostEqual(e["ssim"], ref, delta=2e-6)
+            for key in ("thumbnail_input", "thumbnail_rebuilt"):
+                t = io.imread(self.path("out", e[key]))
+                self.assertLessEqual(max(t.shape[:2]), 160)
+            self.assertEqual(e["container_bytes"], os.path.getsize(self.path("out", e["name"] + ".spt")))
+            self.assertIn("encode", e["timings"])
+        with open(self.path("out", "report.html")) as f:
+            html = f.read()
+        self.assertIn("report_files/camera.input.png", html)
+        self.assertIn("SSIM", html)
+
+
+class Ssim(Workdir):
+    """Our SSIM (splinetree-make-metrics) against skimage.metrics.structural_similarity."""
+
+    def check(self, a, b, data_range):
+        io.imsave(self.path("a.png"), a, check_contrast=False)
+        io.imsave(self.path("b.png"), b, check_contrast=False)
+        r = subprocess.run([os.path.join(BIN, "splinetree-make-metrics"), self.path("a.png"), self.path("b.png"), "-o", "-"],
+                           capture_output=True, text=True, check=True)
+        ours = json.loads(r.stdout)["ssim"]
+        ref = metrics.structural_similarity(a, b, gaussian_weights=True, sigma=1.5, use_sample_covariance=False,
+                                            data_range=data_range, channel_axis=2 if a.ndim == 3 else None)
+        print(f"{a.shape} {a.dtype}: ours {ours:.6f}, skimage {ref:.6f}")
+        self.assertAlmostEqual(ours, ref, delta=1e-6)
+
+    def test_against_skimage(self):
+        rng = np.random.default_rng(7)
+        cam = scaled("camera", 100)
+        self.check(cam, np.clip(cam.astype(int) + rng.integers(-30, 30, cam.shape), 0, 255).astype(np.uint8), 255)
+        ast = scaled("astronaut", 77)
+        self.check(ast, np.clip(ast.astype(int) + rng.integers(-60, 60, ast.shape), 0, 255).astype(np.uint8), 255)
+        x = rng.integers(0, 65536, (31, 45)).astype(np.uint16)
+        self.check(x, np.clip(x.astype(int) + rng.integers(-9000, 9000, x.shape), 0, 65535).astype(np.uint16), 65535)
+        self.check(cam, cam, 255)
+
+
+class Manifests(Workdir):
+    def test_schema_and_errors(self):
+        import jsonschema
+        with open(os.path.join(ROOT, "schemas", "make.schema.json")) as f:
+            schema = json.load(f)
+        jsonschema.Draft202012Validator.check_schema(schema)
+        with open(os.path.join(ROOT, "examples", "make", "pipeline.json")) as f:
+            jsonschema.validate(json.load(f), schema)
+        good = {"version": 1, "inputs": ["img", {"glob": "more/*.png"}, {"list": "list.txt"},
+                                         {"path": "img/camera.png", "encode": {"tolerance": 0.5}}],
+                "output": "out", "encode": {"preset": "compact", "gray": True}, "edits": [],
+                "reconstruct": {"interpolate": False}, "outputs": {"containers": True, "rebuilt": True, "report": "r.html"}}
+        jsonschema.validate(good, schema)
+        write_images(self.path("img"), ["camera", "coins"])
+        write_images(self.path("more"), ["horse"])
+        write_images(self.path("listed"), ["moon"])
+        with open(self.path("list.txt"), "w") as f:
+            f.write("# one image\nlisted/moon.png\n")
+        r = make(self.manifest(good), "-n")
+        for n in ("camera", "coins", "horse", "moon"):
+            self.assertIn(f"{n}.png", r.stdout)
+        per_image = 4 if os.path.exists(os.path.join(BIN, "splinetree-icicle")) else 3  # + icicle in the report
+        self.assertIn(f"{4 * per_image} steps would run", r.stdout)
+        bad_docs = [{"inputs": []}, {"inputs": ["img"], "encode": {"output": "x"}}, {"inputs": ["img"], "bogus": 1},
+                    {"inputs": ["img"], "encode": {"Min_Area": 1}}, {"inputs": [{"path": "a", "glob": "b"}]},
+                    {"inputs": ["img"], "outputs": {"movies": True}}]
+        for doc in bad_docs:
+            with self.assertRaises(jsonschema.ValidationError, msg=json.dumps(doc)):
+                jsonschema.validate(doc, schema)
+            r = make(self.manifest(doc, "bad.json"), check=False)
+            self.assertEqual(r.returncode, 65, json.dumps(doc))
+            self.assertIn("bad.json", r.stderr)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        with open(self.path("broken.json"), "w") as f:
+            f.write("{")
+        r = make(self.path("broken.json"), check=False)
+        self.assertEqual(r.returncode, 65)
+        self.assertIn("broken.json", r.stderr)
+        self.assertEqual(make(self.path("nothere.json"), check=False).returncode, 66)
+        self.assertEqual(make(self.path("img"), check=False).returncode, 64)  # short form without --out
+        # Two inputs with one name: their outputs would collide.
+        write_images(self.path("other"), ["camera"])
+        r = make(self.path("img"), self.path("other"), "--out", self.path("o"), check=False)
+        self.assertEqual(r.returncode, 64)
+        self.assertIn("share the name 'camera'", r.stderr)
+
+
+class Icicles(Workdir):
+    def test_icicle_outputs(self):
+        if not os.path.exists(os.path.join(BIN, "splinetree-icicle")):
+            self.skipTest(f"{BIN}/splinetree-icicle is not built: icicle steps untested")
+        write_images(self.path("img"), ["camera", "coins"])
+        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
+               "outputs": {"icicles": True, "report": "report.html"}}
+        make(self.manifest(doc), "-j2")
+        for n in ("camera", "coins"):
+            self.assertGreater(os.path.getsize(self.path("out", n + ".icicle.png")), 0)
+        with open(self.path("out", "report.json")) as f:
+            rep = json.load(f)
+        self.assertEqual([e["icicle"] for e in rep["images"]], ["camera.icicle.png", "coins.icicle.png"])
+        again = make(self.manifest(doc), "-j2")
+        self.assertIn("nothing to do", again.stderr)
+
+
+class Progress(Workdir):
+    def test_plain_lines_and_quiet(self):
+        write_images(self.path("img"), NAMES[:2])
+        r = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-q")
+        self.assertEqual(r.stderr, "")
+        r = make(self.path("img"), "--out", self.path("out2"), "--preset", "compact", "--progress", "bar")
+        self.assertIn("\r", r.stderr)
+        self.assertIn("ETA", r.stderr)
+        self.assertIn("2/2 steps", r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
