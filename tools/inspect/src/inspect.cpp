@@ -1,5 +1,6 @@
 #include "spt/inspect.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -84,11 +85,24 @@ std::string inspect_summary_text(const Document& doc, const ContainerInfo& info)
         o << "  " << ch.name << ": " << (ch.kind == TreeKind::Max ? "max" : "min") << "-tree, "
           << int(ch.connectivity) << "-connected, " << ch.tree.size() << " nodes";
         if (!ch.pixel_node.empty()) o << ", pixel map";
+        if (const auto removed = std::count(ch.removed.begin(), ch.removed.end(), std::uint8_t{1}); removed > 0)
+            o << ", " << removed << " removed";
         if (ch.has_skeletons) o << ", " << skeleton_points(ch) << " skeleton points";
         if (ch.has_splines) o << ", " << spline_count(ch) << " splines / " << cp_count(ch) << " control points";
         o << "\n";
     }
     o << "edits: " << doc.edits.size() << "\n";
+    for (std::size_t i = 0; i < doc.edits.size(); ++i) {
+        const nlohmann::json e = edit_entry(doc.edits[i]);
+        o << "  " << i + 1 << ". " << (e.contains("name") && e["name"].is_string() && !e["name"].get<std::string>().empty()
+                                           ? e["name"].get<std::string>() : std::string("(unnamed)"));
+        if (e.contains("operations") && e["operations"].is_array()) {
+            o << ":";
+            for (const auto& op : e["operations"])
+                if (op.is_object() && op.contains("op") && op["op"].is_string()) o << " " << op["op"].get<std::string>();
+        }
+        o << "\n";
+    }
     return o.str();
 }
 

@@ -1,0 +1,448 @@
+"""End-to-end tests of `splinetree edit`: one geometric expectation per operation, the selectors
+against independent computations, the script reader's errors, the schema, determinism, colour."""
+import glob
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import jsonschema
+import numpy as np
+from skimage import io, measure
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..", "..")
+sys.path.insert(0, os.path.join(HERE, "..", "cli"))
+from test_cli import st  # noqa: E402
+
+SCHEMA = json.load(open(os.path.join(ROOT, "schemas", "edit.schema.json")))
+
+
+def disc_image(size=120, cx=60, cy=60, r=20, level=200, background=0):
+    yy, xx = np.mgrid[0:size, 0:size]
+    img = np.full((size, size), background, np.uint8)
+    img[(xx - cx) ** 2 + (yy - cy) ** 2 <= r * r] = level
+    return img
+
+
+def nested_image():
+    """A disc (level 100, r 35) holding a smaller disc (level 200, r 12): root -> outer -> inner."""
+    img = disc_image(r=35, level=100)
+    yy, xx = np.mgrid[0:120, 0:120]
+    img[(xx - 60) ** 2 + (yy - 60) ** 2 <= 12 * 12] = 200
+    return img
+
+
+def rectangle_image():
+    img = np.zeros((120, 120), np.uint8)
+    img[45:76, 20:101] = 150  # 81 x 31, centre (60, 60)
+    return img
+
+
+def script(*operations, name="test"):
+    return {"splinetree_edit": 1, "name": name, "operations": list(operations)}
+
+
+class EditCase(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.n = 0
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, name):
+        return os.path.join(self.tmp.name, name)
+
+    def encode(self, img, name="in"):
+        src = self.path(name + ".png")
+        io.imsave(src, img, check_contrast=False)
+        out = self.path(name + ".spt")
+        st("encode", src, "-o", out, "-q")
+        return out
+
+    def write_script(self, s):
+        self.n += 1
+        p = self.path(f"script{self.n}.json")
+        with open(p, "w") as f:
+            json.dump(s, f)
+        jsonschema.validate(s, SCHEMA)  # every script the tests apply is valid by the schema
+        return p
+
+    def edit(self, spt, s, *extra):
+        out = self.path(f"edited{self.n + 1}.spt")
+        st("edit", spt, self.write_script(s), "-o", out, *extra)
+        return out
+
+    def render(self, spt):
+        out = self.path("render.png")
+        st("reconstruct", spt, "-o", out)
+        return io.imread(out)
+
+    def node_count(self, spt, channel=0):
+        return json.loads(st("inspect", spt, "--json").stdout)["channels"][channel]["node_count"]
+
+    def node(self, spt, node):
+        return json.loads(st("inspect", spt, "--node", node, "--json").stdout)
+
+
+def centroid_area(mask):
+    ys, xs = np.nonzero(mask)
+    return np.array([xs.mean(), ys.mean()]), mask.sum()
+
+
+class Operations(EditCase):
+    """Each operation with a geometric expectation on the rebuilt image."""
+
+    def test_translate_moves_centroid_keeps_area(self):
+        spt = self.encode(disc_image())
+        before = self.render(spt) > 100
+        after = self.render(self.edit(spt, script({"op": "translate", "nodes": {"ids": [1]}, "by": [10, 0]}))) > 100
+        (c0, a0), (c1, a1) = centroid_area(before), centroid_area(after)
+        self.assertAlmostEqual(c1[0] - c0[0], 10, delta=0.5)
+        self.assertAlmostEqual(c1[1] - c0[1], 0, delta=0.5)
+        self.assertLess(abs(a1 - a0) / a0, 0.01)
+
+    def test_translate_only_points_in_region(self):
+        spt = self.encode(rectangle_image())
+        # Points of the right half move right by 10: the shape stretches, its left end stays.
+        after = self.render(self.edit(spt, script({"op": "translate", "region": {"rect": [60, 0, 119, 119]}, "by": [10, 0]}))) > 75
+        xs = np.nonzero(after.any(axis=0))[0]
+        self.assertEqual(xs[0], 20)
+        self.assertAlmostEqual(xs[-1], 110, delta=1)
+
+    def test_rotate_rectangle_swaps_bbox_sides(self):
+        spt = self.encode(rectangle_image())
+        after = self.render(self.edit(spt, script({"op": "rotate", "center": [60, 60], "degrees": 90}))) > 75
+        ys, xs = np.nonzero(after)
+        width, height = xs.max() - xs.min() + 1, ys.max() - ys.min() + 1
+        self.assertAlmostEqual(width, 31, delta=1.5)
+        self.assertAlmostEqual(height, 81, delta=1.5)
+
+    def test_scale_about_centre(self):
+        spt = self.encode(disc_image(r=15))
+        (c0, a0) = centroid_area(self.render(spt) > 100)
+        (c1, a1) = centroid_area(self.render(self.edit(spt, script({"op": "scale", "center": [60, 60], "factor": 2}))) > 100)
+        self.assertAlmostEqual(a1 / a0, 4, delta=0.25)
+        self.assertLess(np.abs(c1 - c0).max(), 0.5)
+        # Without scaling the radii, the medial axis spreads but the discs keep their size.
+        (_, a2) = centroid_area(self.render(self.edit(spt, script({"op": "scale", "center": [60, 60], "factor": 2, "scale_radii": False}))) > 100)
+        self.assertLess(a2, a1 * 0.6)
+
+    def test_scale_and_offset_radii(self):
+        spt = self.encode(disc_image(r=20))
+        original = self.render(spt) > 100
+        shrunk = self.render(self.edit(spt, script({"op": "scale_radii", "factor": 0.5}))) > 100
+        grown = self.render(self.edit(spt, script({"op": "offset_radii", "by": 5}))) > 100
+        a0, a1, a2 = original.sum(), shrunk.sum(), grown.sum()
+        # Halved radii: at least the disc of radius 10.5 around the centre, inside the original,
+        # well below half its area (the short medial-axis spurs of a digital disc add a little).
+        self.assertFalse((shrunk & ~original).any())
+        self.assertTrue(0.25 < a1 / a0 < 0.4, a1 / a0)
+        # Radii + 5: a disc of radius ~25.5.
+        self.assertAlmostEqual(a2 / a0, (25.5 / 20.5) ** 2, delta=0.08)
+        self.assertFalse((original & ~grown).any())
+
+    def test_remove_subtree_falls_to_parent_level(self):
+        spt = self.encode(nested_image())
+        self.assertEqual(self.node_count(spt), 3)
+        img = self.render(self.edit(spt, script({"op": "remove_subtree", "nodes": {"pixel": [60, 60], "at_level": 100}})))
+        self.assertEqual(img.max(), 0)  # outer and inner gone: everything at the root's level
+        img = self.render(self.edit(spt, script({"op": "remove_subtree", "nodes": {"pixel": [60, 60]}})))
+        self.assertEqual(img[60, 60], 100)  # the inner disc's pixels take the outer disc's level
+        self.assertEqual(img.max(), 100)
+
+    def test_remove_restore_keep(self):
+        spt = self.encode(nested_image())
+        original = self.render(spt)
+        removed = self.edit(spt, script({"op": "remove", "nodes": {"ids": [1]}}))
+        img = self.render(removed)
+        self.assertEqual(img[60, 80], 0)      # outer ring gone
+        self.assertEqual(img[60, 60], 200)    # the inner disc stays
+        restored = self.edit(removed, script({"op": "restore", "nodes": "all"}))
+        np.testing.assert_array_equal(self.render(restored), original)
+        kept = self.render(self.edit(spt, script({"op": "keep", "nodes": {"ids": [2]}})))
+        self.assertEqual(kept[60, 80], 0)
+        self.assertEqual(kept[60, 60], 200)
+        kept = self.render(self.edit(spt, script({"op": "keep", "nodes": {"ids": [2]}, "with_ancestors": True})))
+        np.testing.assert_array_equal(kept, original)
+
+    def test_set_level(self):
+        spt = self.encode(nested_image())
+        img = self.render(self.edit(spt, script({"op": "set_level", "nodes": {"ids": [2]}, "level": 150})))
+        self.assertEqual(img[60, 60], 150)
+        img = self.render(self.edit(spt, script({"op": "set_level", "nodes": {"ids": [1]}, "shift": -40})))
+        self.assertEqual(img[60, 80], 60)
+        self.assertEqual(img[60, 60], 200)
+
+    def test_delete_points(self):
+        spt = self.encode(rectangle_image())
+        after = self.render(self.edit(spt, script({"op": "delete_points", "region": {"rect": [61, 0, 119, 119]}}))) > 75
+        xs = np.nonzero(after.any(axis=0))[0]
+        self.assertEqual(xs[0], 20)
+        self.assertLess(xs[-1], 90)  # the right part's control points are gone
+
+    def test_set_degree_and_insert_point(self):
+        spt = self.encode(rectangle_image())
+        degrees = [s["degree"] for s in self.node(spt, 1)["splines"]]
+        self.assertTrue(any(d > 1 for d in degrees))
+        flat = self.edit(spt, script({"op": "set_degree", "degree": 1}))
+        self.assertTrue(all(s["degree"] <= 1 for s in self.node(flat, 1)["splines"]))
+        before = sum(len(s["control_points"]) for s in self.node(spt, 1)["splines"])
+        inserted = self.edit(spt, script({"op": "insert_point", "nodes": {"ids": [1]}, "at": [60, 60]}))
+        after = self.node(inserted, 1)["splines"]
+        self.assertEqual(sum(len(s["control_points"]) for s in after), before + 1)
+        self.assertTrue(any([60, 60] == [round(p[0]), round(p[1])] for s in after for p in s["control_points"]))
+
+    def test_add_and_delete_splines(self):
+        spt = self.encode(disc_image())
+        stripe = {"op": "add_spline", "nodes": {"ids": [1]}, "degree": 1, "points": [[10, 100, 3], [110, 100, 3]]}
+        img = self.render(self.edit(spt, script(stripe)))
+        self.assertEqual(img[100, 15], 200)  # a horizontal stripe at the disc's level
+        self.assertEqual(img[100, 105], 200)
+        self.assertEqual(img[110, 60], 0)
+        img = self.render(self.edit(spt, script({"op": "delete_splines", "nodes": {"ids": [1]}})))
+        self.assertEqual(img.max(), 0)
+
+    def test_copy_and_cut(self):
+        spt = self.encode(disc_image(cx=30, r=15))
+        (c0, a0) = centroid_area(self.render(spt) > 100)
+        copied = self.render(self.edit(spt, script({"op": "copy", "offset": [55, 0]}))) > 100
+        (c1, a1) = centroid_area(copied)
+        self.assertAlmostEqual(a1 / a0, 2, delta=0.02)
+        self.assertAlmostEqual(c1[0], c0[0] + 27.5, delta=0.5)
+        cut = self.render(self.edit(spt, script({"op": "copy", "offset": [55, 0], "cut": True}))) > 100
+        (c2, a2) = centroid_area(cut)
+        self.assertAlmostEqual(c2[0], c0[0] + 55, delta=0.5)
+        self.assertLess(abs(a2 - a0) / a0, 0.01)
+
+    def test_paste_from_another_container(self):
+        target = self.encode(disc_image(cx=30, r=15, level=100), "target")
+        source = self.encode(disc_image(cx=60, r=10, level=220), "source")
+        out = self.edit(target, script({"op": "paste", "from": source, "nodes": {"ids": [1]}, "offset": [30, 0]}))
+        self.assertEqual(self.node_count(out), self.node_count(target) + 1)
+        img = self.render(out)
+        self.assertEqual(img[60, 30], 100)   # the target's own disc
+        self.assertEqual(img[60, 90], 220)   # the pasted one, 30 px right of where it was
+        self.assertEqual(img[60, 60], 0)
+        (c, a) = centroid_area(img == 220)
+        self.assertAlmostEqual(c[0], 90, delta=0.5)
+
+
+class Selectors(EditCase):
+    """Selector counts (from --report) against independent computations on the tree."""
+
+    def count(self, spt, selector):
+        s = self.write_script(script({"op": "remove", "nodes": selector, "allow_empty": True}))
+        out = st("edit", spt, s, "-o", self.path("sel.spt"), "--report").stdout
+        return json.loads(out.splitlines()[0])["nodes"]
+
+    def test_selectors_on_camera(self):
+        crop = self.path("camera.png")
+        io.imsave(crop, io.imread("/usr/lib/python3/dist-packages/skimage/data/camera.png")[100:300, 150:350])
+        spt = self.path("camera.spt")
+        st("encode", crop, "-o", spt, "-q", "--preset", "compact")
+        n = self.node_count(spt)
+        nodes = [self.node(spt, i) for i in range(n)]
+        parent = [x["parent"] for x in nodes]
+        level = np.array([x["level"] for x in nodes])
+        area = np.array([x["area"] for x in nodes])
+        self.assertEqual(self.count(spt, "all"), n)
+        self.assertEqual(self.count(spt, {"ids": [1, 2, 3]}), 3)
+        self.assertEqual(self.count(spt, {"levels": [100, 180]}), int(((level >= 100) & (level <= 180)).sum()))
+        self.assertEqual(self.count(spt, {"where": {"area": [500, None]}}), int((area >= 500).sum()))
+        circ = [x["circularity"] for x in nodes]
+        self.assertEqual(self.count(spt, {"where": {"circularity": [0.5, None], "level": [None, 150]}}),
+                         sum(1 for c, l in zip(circ, level) if c >= 0.5 and l <= 150))
+        # Descendants and ancestors of node 5, by walking the parent array here.
+        desc = {5}
+        for i in range(6, n):
+            if parent[i] in desc:
+                desc.add(i)
+        self.assertEqual(self.count(spt, {"descendants": {"ids": [5]}}), len(desc))
+        self.assertEqual(self.count(spt, {"descendants": {"ids": [5]}, "include_self": False}), len(desc) - 1)
+        anc, i = set(), 40
+        while i != 0:
+            i = parent[i]
+            anc.add(i)
+        self.assertEqual(self.count(spt, {"ancestors": {"ids": [40]}}), len(anc) + 1)
+        self.assertEqual(self.count(spt, {"minus": [{"descendants": {"ids": [5]}}, {"ids": [5]}]}), len(desc) - 1)
+        self.assertEqual(self.count(spt, {"union": [{"ids": [1, 2]}, {"ids": [2, 3]}]}), 3)
+        self.assertEqual(self.count(spt, {"intersect": [{"ids": [1, 2]}, {"ids": [2, 3]}]}), 1)
+        # The compact preset quantizes to 10 layers: every node sits on one of the 11 levels.
+        self.assertEqual(self.count(spt, {"layers": 10}), n)
+        # Inside: nodes whose shape (discs of radius r + 0.5 around the curve, bounded by the
+        # control points' x - r etc.) lies in the rectangle, recomputed from the control points.
+        def inside_rect(x, rect):
+            cps = [p for sp in x["splines"] for p in sp["control_points"]]
+            if not cps:
+                return False
+            x0 = min(p[0] - p[2] - 0.5 for p in cps); x1 = max(p[0] + p[2] + 0.5 for p in cps)
+            y0 = min(p[1] - p[2] - 0.5 for p in cps); y1 = max(p[1] + p[2] + 0.5 for p in cps)
+            return np.ceil(x0) >= rect[0] and np.ceil(y0) >= rect[1] and np.floor(x1) <= rect[2] and np.floor(y1) <= rect[3]
+        rect = [0, 0, 120, 120]
+        want = sum(1 for x in nodes if inside_rect(x, rect))
+        self.assertGreater(want, 10)
+        self.assertEqual(self.count(spt, {"inside": rect}), want)
+
+    def test_pixel_selector_agrees_with_the_pixel_map(self):
+        # A lossless container answers from its pixel map; after a no-op geometric edit the map
+        # is gone and the answer comes from the splines: both must name the same node.
+        img = nested_image()
+        src = self.path("nested.png")
+        io.imsave(src, img, check_contrast=False)
+        spt = self.path("nested.spt")
+        st("encode", src, "-o", spt, "-q", "--lossless")
+        no_map = self.edit(spt, script({"op": "translate", "by": [0, 0]}))
+        self.assertFalse(json.loads(st("inspect", no_map, "--json").stdout)["channels"][0]["pixel_map"])
+        for x, y, want in [(60, 60, 2), (60, 80, 1), (5, 5, 0), (60, 49, 2), (60, 26, 1)]:
+            for container in (spt, no_map):
+                s = self.write_script(script({"op": "set_level", "nodes": {"pixel": [x, y]}, "shift": 0}))
+                out = st("edit", container, s, "-o", self.path("p.spt"), "--report").stdout
+                self.assertEqual(json.loads(out.splitlines()[0])["nodes"], 1)
+            got = self.count_ids(spt, x, y), self.count_ids(no_map, x, y)
+            self.assertEqual(got, (want, want), f"pixel ({x}, {y})")
+
+    def count_ids(self, spt, x, y):
+        # Which node: remove it and see which id has the removed flag.
+        s = self.write_script(script({"op": "remove", "nodes": {"pixel": [x, y]}, "allow_empty": True}))
+        out = self.path("which.spt")
+        st("edit", spt, s, "-o", out)
+        for i in range(self.node_count(out)):
+            if self.node(out, i).get("removed"):
+                return i
+        return 0  # the root is never removed
+
+
+class ScriptErrors(EditCase):
+    """The reader's one-line errors with the JSON path; exit 65; no output."""
+
+    def check(self, text, expected):
+        spt = self.encode(disc_image())
+        bad = self.path("bad.json")
+        with open(bad, "w") as f:
+            f.write(text)
+        out = self.path("out.spt")
+        r = st("edit", spt, bad, "-o", out, check=False)
+        err = r.stderr.decode()
+        self.assertEqual(r.returncode, 65, err)
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertIn(bad, err)
+        self.assertIn(expected, err)
+        self.assertFalse(os.path.exists(out))
+        self.assertEqual(glob.glob(self.path("*.tmp*")), [])
+
+    def test_malformed_json(self):
+        self.check('{"splinetree_edit": 1, "operations": [', "malformed JSON")
+
+    def test_unknown_operation(self):
+        self.check(json.dumps(script({"op": "rotat", "center": [0, 0], "degrees": 3})), "$.operations[0].op: unknown operation 'rotat'")
+
+    def test_wrong_types(self):
+        self.check(json.dumps(script({"op": "translate", "by": [1, "x"]})), "$.operations[0].by[1]: expected a number")
+        self.check(json.dumps(script({"op": "remove", "nodes": {"ids": "3"}})), "$.operations[0].nodes.ids: expected an array")
+        self.check(json.dumps(script({"op": "translate", "by": [1, 2], "bye": 3})), "$.operations[0]: unknown key 'bye'")
+
+    def test_unknown_node(self):
+        self.check(json.dumps(script({"op": "remove"}, {"op": "remove", "nodes": {"ids": [0, 999]}})),
+                   "$.operations[1].nodes: node 999 does not exist")
+
+    def test_empty_selection(self):
+        self.check(json.dumps(script({"op": "remove", "nodes": {"levels": [250, 255]}})), "$.operations[0]: the node selection is empty")
+
+    def test_newer_version(self):
+        self.check('{"splinetree_edit": 2, "operations": [{"op": "remove"}]}', "newer than this tool's")
+
+
+class SchemaAndScripts(unittest.TestCase):
+    def shipped(self):
+        return sorted(glob.glob(os.path.join(ROOT, "examples", "recipes", "*.json")) +
+                      glob.glob(os.path.join(ROOT, "docs", "edit_examples", "*.json")))
+
+    def test_schema_validates_every_shipped_script(self):
+        files = self.shipped()
+        self.assertGreater(len(files), 5)
+        for f in files:
+            jsonschema.validate(json.load(open(f)), SCHEMA)
+
+    def test_schema_rejects_crafted_bad_scripts(self):
+        bad = [
+            {"operations": [{"op": "remove"}]},
+            {"splinetree_edit": 1, "operations": []},
+            {"splinetree_edit": 1, "operations": [{"op": "rotat"}]},
+            {"splinetree_edit": 1, "operations": [{"op": "translate"}]},
+            {"splinetree_edit": 1, "operations": [{"op": "translate", "by": [1]}]},
+            {"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"ids": [-1]}}]},
+            {"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"pixl": [1, 2]}}]},
+            {"splinetree_edit": 1, "operations": [{"op": "set_level", "nodes": "all"}]},
+            {"splinetree_edit": 1, "operations": [{"op": "remove", "region": {"rect": [0, 0, 1, 1]}}]},
+            {"splinetree_edit": 1, "operations": [{"op": "add_spline", "points": [[1, 2, 3]]}]},
+        ]
+        for s in bad:
+            with self.assertRaises(jsonschema.ValidationError, msg=json.dumps(s)):
+                jsonschema.validate(s, SCHEMA)
+
+
+class HistoryAndDeterminism(EditCase):
+    def test_history_and_identical_bytes(self):
+        spt = self.encode(nested_image())
+        s1 = script({"op": "translate", "by": [3, 1]}, {"op": "rotate", "center": [60, 60], "degrees": 10}, name="first")
+        s2 = script({"op": "remove", "nodes": {"ids": [2]}}, name="second")
+        p1, p2 = self.write_script(s1), self.write_script(s2)
+        outs = []
+        for j in ("1", "2"):
+            out = self.path(f"det{j}.spt")
+            st("edit", spt, p1, p2, "-o", out, "-j", j)
+            with open(out, "rb") as f:
+                outs.append(f.read())
+        self.assertEqual(outs[0], outs[1])
+        info = json.loads(st("inspect", self.path("det1.spt"), "--json").stdout)
+        self.assertEqual([h["name"] for h in info["edits"]["history"]], ["first", "second"])
+        text = st("inspect", self.path("det1.spt")).stdout.decode()
+        self.assertIn("1. first: translate rotate", text)
+        self.assertIn("2. second: remove", text)
+        # Stdin / stdout pipes give the same bytes.
+        with open(spt, "rb") as f:
+            piped = st("edit", "-", p1, p2, "-o", "-", stdin=f.read()).stdout
+        self.assertEqual(piped, outs[0])
+
+
+class Colour(EditCase):
+    """Translating a region of an RGB image moves luma and chroma together: no false colours."""
+
+    COLOURS = np.array([[30, 30, 30], [230, 90, 220], [40, 200, 60]], np.int64)
+
+    def image(self):
+        img = np.zeros((120, 160, 3), np.uint8)
+        img[:] = self.COLOURS[0]
+        yy, xx = np.mgrid[0:120, 0:160]
+        img[(xx - 35) ** 2 + (yy - 40) ** 2 <= 18 ** 2] = self.COLOURS[1]  # magenta disc, moved
+        img[80:110, 100:150] = self.COLOURS[2]                            # green block, left alone
+        return img
+
+    def false_colour_pixels(self, rgb):
+        d = np.abs(rgb[..., None, :].astype(np.int64) - self.COLOURS[None, None, :, :]).max(axis=-1)
+        return int((d.min(axis=-1) > 40).sum())
+
+    def test_no_ghosting(self):
+        src = self.path("rgb.png")
+        io.imsave(src, self.image(), check_contrast=False)
+        spt = self.path("rgb.spt")
+        st("encode", src, "-o", spt, "-q")
+        move = {"op": "translate", "nodes": {"inside": [10, 15, 60, 65]}, "by": [60, 0]}
+        together = self.render(self.edit(spt, script(move)))
+        luma_only = self.render(self.edit(spt, script({**move, "channels": ["Y"]})))
+        unedited = self.false_colour_pixels(self.render(spt))
+        ghosts = self.false_colour_pixels(luma_only)
+        print(f"false-colour pixels: unedited {unedited}, all channels {self.false_colour_pixels(together)}, Y only {ghosts}")
+        self.assertLessEqual(self.false_colour_pixels(together), unedited + 5)
+        self.assertGreater(ghosts, 500)  # the per-channel edit shows the paper's ghosting
+        # The disc really moved: magenta at its new centre, background at the old one.
+        self.assertLess(np.abs(together[40, 95].astype(int) - self.COLOURS[1]).max(), 25)
+        self.assertLess(np.abs(together[40, 35].astype(int) - self.COLOURS[0]).max(), 25)
+
+
+if __name__ == "__main__":
+    unittest.main()
