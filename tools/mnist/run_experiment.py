@@ -125,6 +125,12 @@ def table(y_true, preds, names):
     return "\n".join("| " + r + " |" for r in rows)
 
 
+DEFAULT_SPLINE = [
+    "spline (coherent)=--sigma-factor 0.1667 --coherence 80 --centre selection",
+    "spline (per CP)=--sigma-factor 0.1667",
+]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default=os.path.join(REPO, "build", "bin"), help="directory of the splinetree executables")
@@ -137,10 +143,12 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--upscale", default="bilinear", choices=["bilinear", "bicubic", "nearest"])
     ap.add_argument("--encode-options", default="--preset paper --layers 10")
-    ap.add_argument("--augment-options", default="--sigma-factor 0.05",
-                    help="extra options of splinetree-augment (the paper's ranges are its defaults)")
+    ap.add_argument("--spline", action="append", metavar="NAME=OPTIONS",
+                    help="a spline augmentation: a name and extra options of splinetree-augment (the paper's "
+                         "ranges are its defaults); repeatable. Default: " + " ; ".join(DEFAULT_SPLINE))
     ap.add_argument("--svm-C", type=float, default=1.0)
-    ap.add_argument("--svm-gamma", default="scale")
+    ap.add_argument("--svm-gamma", default="auto",
+                    help="auto = 1/784, scikit-learn's default before 0.22 (the paper's era); or scale, or a number")
     ap.add_argument("--no-baselines", action="store_true")
     ap.add_argument("--skip-encode", action="store_true", help="reuse the containers in WORK/spt")
     ap.add_argument("--fig", default=os.path.join(REPO, "docs", "fig16.png"))
@@ -179,25 +187,30 @@ def main():
         print(f"encode: {len(stems)} digits in {encode_s:.1f} s ({args.encode_options}, {args.jobs} at a time)",
               file=sys.stderr)
 
-    # --- spline augmentation ---
-    shutil.rmtree(aug_dir, ignore_errors=True)
-    os.makedirs(aug_dir)
-    aug_cmd = [os.path.join(args.bin, "splinetree-augment")] + [os.path.join(spt_dir, s + ".spt") for s in stems] + \
-        ["-o", os.path.join(aug_dir, "{stem}"), "--count", str(args.variants), "--seed", str(args.seed),
-         "-j", str(args.jobs), "-q"] + args.augment_options.split()
-    t = time.time()
-    subprocess.run(aug_cmd, check=True)
-    augment_s = time.time() - t
-    files = sorted(os.listdir(aug_dir))
-    assert len(files) == len(stems) * args.variants, (len(files), len(stems) * args.variants)
-    print(f"augment: {len(files)} variants in {augment_s:.1f} s (splinetree-augment {args.augment_options} -j{args.jobs})",
-          file=sys.stderr)
-    x_spline = np.stack([downscale(Image.open(os.path.join(aug_dir, f"{s}-{k:04d}.png")))
-                         for s in stems for k in range(1, args.variants + 1)])
+    # --- spline augmentations ---
     y_aug = np.repeat(y_orig, args.variants)
-
-    sets = {"50-MNIST": (x_orig, y_orig), "spline aug.": (np.concatenate([x_orig, x_spline]), np.concatenate([y_orig, y_aug]))}
-    examples = {"spline aug.": x_spline}
+    sets = {"50-MNIST": (x_orig, y_orig)}
+    examples = {}
+    augment_s = {}
+    aug_cmds = {}
+    for spec in args.spline or DEFAULT_SPLINE:
+        name, _, options = spec.partition("=")
+        shutil.rmtree(aug_dir, ignore_errors=True)
+        os.makedirs(aug_dir)
+        aug_cmd = [os.path.join(args.bin, "splinetree-augment")] + [os.path.join(spt_dir, s + ".spt") for s in stems] + \
+            ["-o", os.path.join(aug_dir, "{stem}"), "--count", str(args.variants), "--seed", str(args.seed),
+             "-j", str(args.jobs), "-q"] + options.split()
+        t = time.time()
+        subprocess.run(aug_cmd, check=True)
+        augment_s[name] = time.time() - t
+        aug_cmds[name] = "splinetree-augment WORK/spt/*.spt " + " ".join(aug_cmd[len(stems) + 1:])
+        files = sorted(os.listdir(aug_dir))
+        assert len(files) == len(stems) * args.variants, (len(files), len(stems) * args.variants)
+        print(f"augment {name}: {len(files)} variants in {augment_s[name]:.1f} s ({aug_cmds[name]})", file=sys.stderr)
+        x_spline = np.stack([downscale(Image.open(os.path.join(aug_dir, f"{s}-{k:04d}.png")))
+                             for s in stems for k in range(1, args.variants + 1)])
+        sets[name] = (np.concatenate([x_orig, x_spline]), np.concatenate([y_orig, y_aug]))
+        examples[name] = x_spline
     if not args.no_baselines:
         rng = np.random.default_rng(args.seed + 1)
         x_aff = np.stack([random_affine(x, rng) for x in x_orig for _ in range(args.variants)])
@@ -229,28 +242,35 @@ def main():
     print()
     for n in names:
         print(f"accuracy {n:14s} {np.mean(preds[n] == y_test):.4f}  (train {len(sets[n][1])})")
-    print(f"\nencode {encode_s:.1f} s, spline variants {augment_s:.1f} s, total {time.time() - t0:.0f} s")
+    print()
+    for name, secs in augment_s.items():
+        print(f"{name}: {len(stems) * args.variants} variants in {secs:.1f} s: {aug_cmds[name]}")
+    print(f"encode {encode_s:.1f} s ({len(stems)} digits), total {time.time() - t0:.0f} s")
 
-    # --- Fig. 16: one original per class (left column) and 7 of its variants per row ---
+    # --- Fig. 16: per block, one original per class (left column) and 7 of its variants ---
     if args.fig:
-        cols, cell = 8, 84
+        from PIL import ImageDraw
+        cols, cell, head = 8, 56, 18
         blocks = list(examples.items())
-        fig = Image.new("L", (cols * cell, 10 * cell * len(blocks) + 20 * (len(blocks) - 1)), 255)
+        width = cols * cell
+        fig = Image.new("L", (width * len(blocks) + 12 * (len(blocks) - 1), head + 10 * cell), 255)
+        draw = ImageDraw.Draw(fig)
         for b, (name, xs) in enumerate(blocks):
-            top = b * (10 * cell + 20)
+            left = b * (width + 12)
+            draw.text((left + 2, 3), name + " (left: original)", fill=0)
             for c in range(10):
                 i = c * args.per_class  # first digit of each class
                 row = [x_orig[i]] + [xs[i * args.variants + k] for k in range(cols - 1)]
                 for k, a in enumerate(row):
                     tile = Image.fromarray(np.clip(a, 0, 255).astype(np.uint8)).resize((cell - 4, cell - 4), Image.NEAREST)
-                    fig.paste(tile, (k * cell + 2, top + c * cell + 2))
+                    fig.paste(tile, (left + k * cell + 2, head + c * cell + 2))
         os.makedirs(os.path.dirname(os.path.abspath(args.fig)), exist_ok=True)
-        fig.save(args.fig)
+        fig.save(args.fig, optimize=True)
         print(f"wrote {args.fig} (blocks: {', '.join(n for n, _ in blocks)}; left column = original)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"accuracy": {n: float(np.mean(preds[n] == y_test)) for n in names},
-                       "encode_s": encode_s, "augment_s": augment_s, "augment_cmd": aug_cmd[:1] + ["..."] + aug_cmd[-12:],
+                       "encode_s": encode_s, "augment_s": augment_s, "augment_cmd": aug_cmds,
                        "args": vars(args)}, f, indent=1)
 
 

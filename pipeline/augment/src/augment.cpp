@@ -38,6 +38,8 @@ void validate(const PerturbParams& p) {
     check_range(p.scale, "scale");
     if (!std::isfinite(p.sigma_factor) || p.sigma_factor < 0)
         fail(kExitUsage, "sigma factor " + std::to_string(p.sigma_factor) + " is not a finite number >= 0");
+    if (!std::isfinite(p.coherence_px) || p.coherence_px < 0)
+        fail(kExitUsage, "coherence " + std::to_string(p.coherence_px) + " is not a finite length >= 0");
 }
 
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -60,10 +62,32 @@ double standard_normal(std::uint64_t key) {
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
-double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_t key) {
-    double v = range.mean() + params.sigma_factor * range.span() * standard_normal(key);
+double draw_from(const PerturbRange& range, const PerturbParams& params, double z) {
+    double v = range.mean() + params.sigma_factor * range.span() * z;
     if (params.clamp) v = std::fmin(range.max, std::fmax(range.min, v));
     return v;
+}
+
+double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_t key) {
+    return draw_from(range, params, standard_normal(key));
+}
+
+double normal_field(std::uint64_t key, double x, double y, double cell) {
+    const double gx = x / cell, gy = y / cell;
+    const double fx0 = std::floor(gx), fy0 = std::floor(gy);
+    double fx = gx - fx0, fy = gy - fy0;
+    fx = fx * fx * (3.0 - 2.0 * fx);
+    fy = fy * fy * (3.0 - 2.0 * fy);
+    // Grid indices as 64-bit integers (coordinates are bounded by the image size in practice).
+    const auto ix = static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, fx0)));
+    const auto iy = static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, fy0)));
+    auto corner = [&](std::int64_t cx, std::int64_t cy) {
+        return standard_normal(mix_key(mix_key(key, static_cast<std::uint64_t>(cx)), static_cast<std::uint64_t>(cy)));
+    };
+    const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+    const double sum = w00 * corner(ix, iy) + w10 * corner(ix + 1, iy) + w01 * corner(ix, iy + 1) +
+                       w11 * corner(ix + 1, iy + 1);
+    return sum / std::sqrt(w00 * w00 + w10 * w10 + w01 * w01 + w11 * w11);
 }
 
 std::uint64_t fnv1a64(const void* data, std::size_t size) {
@@ -126,17 +150,24 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
             ncy = sy / double(e - b);
         }
         const std::uint64_t node_key = mix_key(mix_key(seed, channel_key), n);
+        const std::uint64_t field_key = mix_key(mix_key(seed, channel_key), 0xf1e1dull);
+        const bool coherent = params.coherence_px > 0;
         for (std::size_t i = b; i < e; ++i) {
             const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
-            double x = s.x[i] + draw(params.displacement, params, mix_key(key, kDispX));
-            double y = s.y[i] + draw(params.displacement, params, mix_key(key, kDispY));
-            const double r = std::fmax(0.0, double(s.r[i]) * draw(params.radius_scale, params, mix_key(key, kRadius)));
-            const double theta = draw(params.rotation, params, mix_key(key, kRotation)) * deg;
+            const double x0 = s.x[i], y0 = s.y[i];
+            auto z = [&](std::uint64_t tag) {
+                return coherent ? normal_field(mix_key(field_key, tag), x0, y0, params.coherence_px)
+                                : standard_normal(mix_key(key, tag));
+            };
+            double x = x0 + draw_from(params.displacement, params, z(kDispX));
+            double y = y0 + draw_from(params.displacement, params, z(kDispY));
+            const double r = std::fmax(0.0, double(s.r[i]) * draw_from(params.radius_scale, params, z(kRadius)));
+            const double theta = draw_from(params.rotation, params, z(kRotation)) * deg;
             const double c = std::cos(theta), sn = std::sin(theta);
             const double dx = x - ncx, dy = y - ncy;
             x = ncx + c * dx - sn * dy;
             y = ncy + sn * dx + c * dy;
-            const double k = draw(params.scale, params, mix_key(key, kScale));
+            const double k = draw_from(params.scale, params, z(kScale));
             x = ncx + k * (x - ncx);
             y = ncy + k * (y - ncy);
             s.x[i] = float(x);

@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
     std::string displacement = "-15,15", radius_scale = "0.75,1.5", rotation = "-15,15", scale = "0.75,1.5";
     std::size_t count = 0;
     std::uint64_t seed = 0;
-    double sigma_factor = 1.0;
+    double sigma_factor = 1.0, coherence = 0.0;
     bool clamp = false, timing = false;
     return spt::run_tool(
         argc, argv, "augment",
@@ -108,6 +108,10 @@ int main(int argc, char** argv) {
                            "Deviation = F * (max - min), mean = (min + max) / 2. 1 = the paper's statement (strong); "
                            "0.1667 = the range spans +-3 sigma (saner)")
                 ->capture_default_str();
+            app.add_option("--coherence", coherence,
+                           "Draw the parameters from a smooth random field with this correlation length (px) shared "
+                           "by all nodes, instead of independently per control point (0 = the paper)")
+                ->capture_default_str();
             app.add_flag("--clamp", clamp, "Clamp every draw to its [min, max] range");
             app.add_option("--centre", centre,
                            "Centre of rotation and scale: node (centroid of the node's control points), selection "
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
             params.scale = parse_range(scale, "--scale");
             params.sigma_factor = sigma_factor;
             params.clamp = clamp;
+            params.coherence_px = coherence;
             params.centre = centre == "selection" ? spt::PerturbCentre::Selection
                             : centre == "image"   ? spt::PerturbCentre::Image
                                                   : spt::PerturbCentre::Node;

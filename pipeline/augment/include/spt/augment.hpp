@@ -24,6 +24,14 @@
 // on nothing else (not on threads, not on the order of the work), and control points that
 // coincide within a node (shared branch end points, junctions) move together, so branches
 // that met still meet after the perturbation.
+//
+// Coherence (our extension, off by default): with coherence_px = L > 0 each parameter is not
+// drawn independently per control point but read from a smooth random field over the image,
+// the same for every node of the channel: standard normal values on a grid of L px (keyed by
+// seed, transformation and grid cell), interpolated with smoothstep weights and divided by the
+// root of the summed squared weights, so every point still gets an exact N(0, 1) value. Control
+// points closer than about L move alike (an elastic-like deformation of the splines, nested
+// levels of one stroke moving together) instead of jittering apart.
 #pragma once
 
 #include <cstdint>
@@ -50,6 +58,7 @@ struct PerturbParams {
     double sigma_factor = 1.0;  // sigma = sigma_factor * (max - min); 1 = the paper
     bool clamp = false;         // clamp each draw to [min, max]
     PerturbCentre centre = PerturbCentre::Node;
+    double coherence_px = 0.0;  // 0 = independent draws per control point (the paper)
 };
 
 // Throws spt::Error(kExitUsage) when a range has min > max, a value is not finite or
@@ -63,6 +72,10 @@ double uniform_open01(std::uint64_t key);             // in (0, 1), 53 bits
 double standard_normal(std::uint64_t key);            // Box-Muller on two derived uniforms
 // N(mean, sigma) draw for a range under the params (optionally clamped).
 double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_t key);
+// The same from a given standard normal value z.
+double draw_from(const PerturbRange& range, const PerturbParams& params, double z);
+// Smooth N(0, 1) field at (x, y): see "Coherence" above (cell = grid spacing in px > 0).
+double normal_field(std::uint64_t key, double x, double y, double cell);
 
 // Seed of variant `index` of an input named by `name_hash` under a user seed.
 std::uint64_t variant_seed(std::uint64_t seed, std::uint64_t name_hash, std::uint64_t index);
