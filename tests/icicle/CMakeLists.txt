@@ -3,3 +3,12 @@ add_executable(icicle_tests icicle_tests.cpp)
 target_link_libraries(icicle_tests PRIVATE spt_icicle spt_tree spt_image GTest::gtest GTest::gtest_main)
 target_compile_definitions(icicle_tests PRIVATE SKIMAGE_DATA="${SPLINETREE_SKIMAGE_DATA}")
 gtest_discover_tests(icicle_tests TEST_PREFIX icicle. DISCOVERY_TIMEOUT 60)
+
+# End-to-end (Python + numpy/scipy/scikit-image as the independent side); needs the stage
+# executables in build/bin (tree, skeletonize, fit-splines, encode, reconstruct, icicle, locate).
+foreach(group Figure2 LayoutFromSvg Locate BadInput Determinism)
+  add_test(NAME icicle.${group}
+           COMMAND ${CMAKE_COMMAND} -E env SPLINETREE_BIN=${CMAKE_BINARY_DIR}/bin
+                   ${SPLINETREE_PYTHON} -m unittest -v test_icicle.${group}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()

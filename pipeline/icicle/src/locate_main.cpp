@@ -28,7 +28,7 @@ const spt::Channel& pick_channel(const spt::Document& doc, const std::string& na
 
 int main(int argc, char** argv) {
     std::string input, channel_name, source = "auto";
-    long x = -1, y = -1;
+    std::vector<long> coords;
     bool json = false;
     return spt::run_tool(
         argc, argv, "locate",
@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
         "min-tree, among the non-removed nodes whose shape covers it; ties to the higher id), then its ancestors.",
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("input", input, "Container ('-' = stdin)")->required();
-            app.add_option("x", x, "Column (0 = left)")->required()->check(CLI::NonNegativeNumber);
-            app.add_option("y", y, "Row (0 = top)")->required()->check(CLI::NonNegativeNumber);
-            app.add_flag("--json", json, "Print JSON");
+            app.add_option("pixel", coords, "X Y: column (0 = left) and row (0 = top); more X Y pairs may follow")
+                ->required()->check(CLI::NonNegativeNumber);
+            app.add_flag("--json", json, "Print JSON (one object per pixel, one per line)");
             app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
             app.add_option("--source", source, "tree (pixel map), splines, or auto (pixel map when present)")
                 ->check(CLI::IsMember({"auto", "tree", "splines"}))->capture_default_str();
@@ -55,46 +55,51 @@ int main(int argc, char** argv) {
                                               " has no pixel map (a lossless container: tree output, or encode/pack --lossless)");
             if (source == "splines" && !c.has_splines)
                 spt::fail(spt::kExitData, input + ": channel " + c.name + " has neither a pixel map nor splines");
-            if (std::uint64_t(x) >= doc.width || std::uint64_t(y) >= doc.height)
-                spt::fail(spt::kExitUsage, input + ": pixel (" + std::to_string(x) + ", " + std::to_string(y) +
-                                               ") is outside the " + std::to_string(doc.width) + "x" +
-                                               std::to_string(doc.height) + " image");
-            std::vector<std::uint32_t> chain;
-            try {
-                chain = source == "tree" ? spt::locate_from_pixel_map(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y))
-                                         : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y));
-            } catch (const spt::Error& e) {
-                spt::fail(e.exit_code, input + ": " + e.what());
-            }
-            const auto& t = c.tree;
-            const bool removed = c.removed.size() == t.size();
-            const std::string src = source == "tree" ? "pixel-map" : "splines";
-            if (json) {
-                nlohmann::json out;
-                out["file"] = input;
-                out["x"] = x;
-                out["y"] = y;
-                out["channel"] = c.name;
-                out["tree"] = c.kind == spt::TreeKind::Max ? "max" : "min";
-                out["source"] = src;
-                nlohmann::json nodes = nlohmann::json::array();
-                for (auto v : chain) {
-                    nlohmann::json n{{"node", v}, {"level", t.level[v]}, {"area", t.area[v]}};
-                    if (t.depth.size() == t.size()) n["depth"] = t.depth[v];
-                    if (removed) n["removed"] = c.removed[v] != 0;
-                    nodes.push_back(n);
+            if (coords.size() % 2 != 0) spt::fail(spt::kExitUsage, input + ": pixel coordinates come in X Y pairs (see --help)");
+            for (std::size_t k = 0; k < coords.size(); k += 2)
+                if (std::uint64_t(coords[k]) >= doc.width || std::uint64_t(coords[k + 1]) >= doc.height)
+                    spt::fail(spt::kExitUsage, input + ": pixel (" + std::to_string(coords[k]) + ", " +
+                                                   std::to_string(coords[k + 1]) + ") is outside the " +
+                                                   std::to_string(doc.width) + "x" + std::to_string(doc.height) + " image");
+            for (std::size_t k = 0; k < coords.size(); k += 2) {
+                const long x = coords[k], y = coords[k + 1];
+                std::vector<std::uint32_t> chain;
+                try {
+                    chain = source == "tree" ? spt::locate_from_pixel_map(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y))
+                                             : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y));
+                } catch (const spt::Error& e) {
+                    spt::fail(e.exit_code, input + ": " + e.what());
                 }
-                out["chain"] = nodes;
-                std::cout << out.dump() << "\n";
-            } else {
-                if (!common.quiet)
-                    std::cout << input << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
-                              << (c.kind == spt::TreeKind::Max ? "max" : "min") << "-tree), from the " << src << "\n";
-                std::cout << "node\tlevel\tarea" << (removed ? "\tremoved" : "") << "\n";
-                for (auto v : chain) {
-                    std::cout << v << "\t" << t.level[v] << "\t" << t.area[v];
-                    if (removed) std::cout << "\t" << (c.removed[v] ? "yes" : "no");
-                    std::cout << "\n";
+                const auto& t = c.tree;
+                const bool removed = c.removed.size() == t.size();
+                const std::string src = source == "tree" ? "pixel-map" : "splines";
+                if (json) {
+                    nlohmann::json out;
+                    out["file"] = input;
+                    out["x"] = x;
+                    out["y"] = y;
+                    out["channel"] = c.name;
+                    out["tree"] = c.kind == spt::TreeKind::Max ? "max" : "min";
+                    out["source"] = src;
+                    nlohmann::json nodes = nlohmann::json::array();
+                    for (auto v : chain) {
+                        nlohmann::json n{{"node", v}, {"level", t.level[v]}, {"area", t.area[v]}};
+                        if (t.depth.size() == t.size()) n["depth"] = t.depth[v];
+                        if (removed) n["removed"] = c.removed[v] != 0;
+                        nodes.push_back(n);
+                    }
+                    out["chain"] = nodes;
+                    std::cout << out.dump() << "\n";
+                } else {
+                    if (!common.quiet)
+                        std::cout << input << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
+                                  << (c.kind == spt::TreeKind::Max ? "max" : "min") << "-tree), from the " << src << "\n";
+                    std::cout << "node\tlevel\tarea" << (removed ? "\tremoved" : "") << "\n";
+                    for (auto v : chain) {
+                        std::cout << v << "\t" << t.level[v] << "\t" << t.area[v];
+                        if (removed) std::cout << "\t" << (c.removed[v] ? "yes" : "no");
+                        std::cout << "\n";
+                    }
                 }
             }
         });
