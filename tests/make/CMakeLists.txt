@@ -1,6 +1,6 @@
 # End-to-end tests of splinetree make (Python drives the binaries in temporary folders).
 set(make_groups SecondRunDoesNothing ParameterChange CorruptImage KillAndResume Shards ConcurrentDrivers
-                Report Ssim Manifests Icicles Progress)
+                Report Ssim Manifests Progress)
 foreach(group ${make_groups})
   add_test(NAME make.${group}
            COMMAND ${CMAKE_COMMAND} -E env SPLINETREE_BIN=${CMAKE_BINARY_DIR}/bin

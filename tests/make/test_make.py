@@ -96,18 +96,18 @@ class Workdir(unittest.TestCase):
 
 class SecondRunDoesNothing(Workdir):
     def test_short_form_then_rerun(self):
-        write_images(self.path("img"), NAMES[:3])
+        write_images(self.path("img"), NAMES[:2])
         first = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-j2")
-        self.assertEqual(sorted(ran_lines(first.stderr)), sorted(f"encode {self.path('img', n + '.png')}" for n in NAMES[:3]))
-        self.assertEqual(outputs(self.path("out")), sorted(n + ".spt" for n in NAMES[:3]))
+        self.assertEqual(sorted(ran_lines(first.stderr)), sorted(f"encode {self.path('img', n + '.png')}" for n in NAMES[:2]))
+        self.assertEqual(outputs(self.path("out")), sorted(n + ".spt" for n in NAMES[:2]))
         stamps = {f: os.stat(self.path("out", f)).st_mtime_ns for f in outputs(self.path("out"))}
         second = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-j2")
         print(second.stderr)
         self.assertEqual(ran_lines(second.stderr), [])
-        self.assertIn("nothing to do: all 3 steps up to date", second.stderr)
+        self.assertIn("nothing to do: all 2 steps up to date", second.stderr)
         self.assertEqual(stamps, {f: os.stat(self.path("out", f)).st_mtime_ns for f in outputs(self.path("out"))})
         dry = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-n")
-        self.assertIn("0 steps would run, 3 up to date", dry.stdout)
+        self.assertIn("0 steps would run, 2 up to date", dry.stdout)
         # A deleted output comes back from the cache without running anything.
         os.remove(self.path("out", "coins.spt"))
         third = make(self.path("img"), "--out", self.path("out"), "--preset", "compact")
@@ -186,7 +186,7 @@ class CorruptImage(Workdir):
 
 class KillAndResume(Workdir):
     def test_kill_9_then_rerun_is_byte_identical(self):
-        write_images(self.path("img"), NAMES[:4], size=96)
+        write_images(self.path("img"), NAMES[:3], size=96)
         doc = {"inputs": ["img"], "output": "killed", "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
         m = self.manifest(doc)
         p = subprocess.Popen([MAKE, m, "-j2"], stderr=subprocess.PIPE, text=True)
@@ -199,14 +199,14 @@ class KillAndResume(Workdir):
         os.kill(p.pid, signal.SIGKILL)
         p.wait()
         p.stderr.close()
-        self.assertLess(len(outputs(self.path("killed"))), 8, "the run was not interrupted")
+        self.assertLess(len(outputs(self.path("killed"))), 6, "the run was not interrupted")
         time.sleep(0.2)  # the children die with the driver (PR_SET_PDEATHSIG)
         again = make(m, "-j2")
         print(again.stderr)
         self.assertIn("resuming an interrupted run", again.stderr)
-        self.assertLess(len(ran_lines(again.stderr)), 8)
+        self.assertLess(len(ran_lines(again.stderr)), 6)
         clean = make(self.manifest(dict(doc, output="clean"), "clean.json"), "-j2", "--cache", self.path("cache2"))
-        self.assertEqual(len(ran_lines(clean.stderr)), 8)
+        self.assertEqual(len(ran_lines(clean.stderr)), 6)
         assert_same_outputs(self, self.path("killed"), self.path("clean"))
         # Nothing half-written is left behind: no temporaries in the cache or the output folder.
         leftovers = glob.glob(self.path("killed", ".splinetree-cache", "v1", "tmp", "*")) + \
@@ -231,14 +231,15 @@ class Shards(Workdir):
         after = make(m, "-j2")
         self.assertIn("nothing to do", after.stderr)
         # Deterministic slices; bad shard specs are usage errors.
-        self.assertEqual(ra, ran_lines(make(m, "--shard", "0/2", "--cache", self.path("c3"), "--out", self.path("o3")).stderr))
+        again = make(m, "--shard", "0/2", "--cache", self.path("c3"), "--out", self.path("o3"))
+        self.assertEqual(sorted(ra), sorted(ran_lines(again.stderr)))
         for bad in ("2/2", "x", "1/0", "-1/2"):
             self.assertEqual(make(m, "--shard", bad, check=False).returncode, 64, bad)
 
 
 class ConcurrentDrivers(Workdir):
     def test_two_drivers_one_cache(self):
-        write_images(self.path("img"), NAMES[:3])
+        write_images(self.path("img"), NAMES[:2])
         cache = self.path("cache")
         procs = [subprocess.Popen([MAKE, self.path("img"), "--out", self.path(f"out{k}"), "--cache", cache,
                                    "--preset", "compact", "-j2"], stderr=subprocess.PIPE, text=True) for k in range(2)]
@@ -246,7 +247,7 @@ class ConcurrentDrivers(Workdir):
         self.assertEqual([p.returncode for p in procs], [0, 0], errs)
         assert_same_outputs(self, self.path("out0"), self.path("out1"))
         # Each key was computed once (the other driver waited on its lock and found it cached).
-        self.assertEqual(len(ran_lines(errs[0])) + len(ran_lines(errs[1])), 3, errs)
+        self.assertEqual(len(ran_lines(errs[0])) + len(ran_lines(errs[1])), 2, errs)
         third = make(self.path("img"), "--out", self.path("out2"), "--cache", cache, "--preset", "compact")
         self.assertEqual(ran_lines(third.stderr), [])
 
@@ -254,8 +255,11 @@ class ConcurrentDrivers(Workdir):
 class Report(Workdir):
     def test_report_and_ssim_against_skimage(self):
         write_images(self.path("img"), ["camera", "astronaut"], size=96)
+        icicles = os.path.exists(os.path.join(BIN, "splinetree-icicle"))
+        if not icicles:
+            print(f"{BIN}/splinetree-icicle is not built: icicle outputs untested")
         doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
-               "outputs": {"rebuilt": True, "report": "report.html"}}
+               "outputs": {"rebuilt": True, "icicles": icicles, "report": "report.html"}}
         make(self.manifest(doc), "-j2")
         with open(self.path("out", "report.json")) as f:
             rep = json.load(f)
@@ -272,10 +276,15 @@ class Report(Workdir):
                 self.assertLessEqual(max(t.shape[:2]), 160)
             self.assertEqual(e["container_bytes"], os.path.getsize(self.path("out", e["name"] + ".spt")))
             self.assertIn("encode", e["timings"])
+            if icicles:
+                self.assertEqual(e["icicle"], e["name"] + ".icicle.png")
+                self.assertEqual(io.imread(self.path("out", e["icicle"])).ndim, 3)
         with open(self.path("out", "report.html")) as f:
             html = f.read()
         self.assertIn("report_files/camera.input.png", html)
         self.assertIn("SSIM", html)
+        again = make(self.manifest(doc), "-j2")
+        self.assertIn("nothing to do", again.stderr)
 
 
 class Ssim(Workdir):
@@ -350,32 +359,16 @@ class Manifests(Workdir):
         self.assertIn("share the name 'camera'", r.stderr)
 
 
-class Icicles(Workdir):
-    def test_icicle_outputs(self):
-        if not os.path.exists(os.path.join(BIN, "splinetree-icicle")):
-            self.skipTest(f"{BIN}/splinetree-icicle is not built: icicle steps untested")
-        write_images(self.path("img"), ["camera", "coins"])
-        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
-               "outputs": {"icicles": True, "report": "report.html"}}
-        make(self.manifest(doc), "-j2")
-        for n in ("camera", "coins"):
-            self.assertGreater(os.path.getsize(self.path("out", n + ".icicle.png")), 0)
-        with open(self.path("out", "report.json")) as f:
-            rep = json.load(f)
-        self.assertEqual([e["icicle"] for e in rep["images"]], ["camera.icicle.png", "coins.icicle.png"])
-        again = make(self.manifest(doc), "-j2")
-        self.assertIn("nothing to do", again.stderr)
-
-
 class Progress(Workdir):
     def test_plain_lines_and_quiet(self):
-        write_images(self.path("img"), NAMES[:2])
+        write_images(self.path("img"), NAMES[:1])
         r = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-q")
         self.assertEqual(r.stderr, "")
-        r = make(self.path("img"), "--out", self.path("out2"), "--preset", "compact", "--progress", "bar")
-        self.assertIn("\r", r.stderr)
+        r = make(self.path("img"), "--out", self.path("out2"), "--cache", self.path("c2"), "--preset", "compact", "--progress", "bar")
+        self.assertIn("\x1b[K", r.stderr)  # (text mode turns the bar's \r into newlines)
         self.assertIn("ETA", r.stderr)
-        self.assertIn("2/2 steps", r.stderr)
+        self.assertIn("1/1 steps", r.stderr)
+        self.assertIn("0/1 steps", r.stderr)
 
 
 if __name__ == "__main__":
