@@ -365,7 +365,17 @@ class SchemaAndScripts(unittest.TestCase):
         files = self.shipped()
         self.assertGreater(len(files), 5)
         for f in files:
-            jsonschema.validate(json.load(open(f)), SCHEMA)
+            with open(f) as fh:
+                jsonschema.validate(json.load(fh), SCHEMA)
+        # The reference page's examples too (every ```json block that is a script).
+        with open(os.path.join(ROOT, "docs", "edit.md")) as fh:
+            blocks = [b.split("```")[0] for b in fh.read().split("```json")[1:]]
+        scripts = [json.loads(b) for b in blocks if "splinetree_edit" in b]
+        self.assertGreaterEqual(len(scripts), 3)
+        ops = {op["op"] for sc in scripts for op in sc["operations"]}
+        self.assertEqual(ops, {o["properties"]["op"]["const"] for o in SCHEMA["$defs"]["operation"]["oneOf"]})
+        for sc in scripts:
+            jsonschema.validate(sc, SCHEMA)
 
     def test_schema_rejects_crafted_bad_scripts(self):
         bad = [
