@@ -1,0 +1,60 @@
+#!/usr/bin/python3
+"""Edit speed: a 10-operation script applied to camera (paper and compact presets), then rendered.
+Prints a Markdown table of the best of 5 wall times of `splinetree edit IN SCRIPT --render OUT`
+(end to end: container read, edit, render, PNG write) and, separately, with the edited container
+written too. usage: edit_bench.py BIN_DIR"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+BIN = sys.argv[1]
+CAMERA = "/usr/lib/python3/dist-packages/skimage/data/camera.png"
+SCRIPT = {"splinetree_edit": 1, "name": "ten operations", "operations": [
+    {"op": "remove", "nodes": {"where": {"area": [None, 40]}}},
+    {"op": "remove_subtree", "nodes": {"pixel": [100, 60], "at_level": 200}},
+    {"op": "restore", "nodes": {"ids": [3, 4, 5]}},
+    {"op": "set_level", "nodes": {"levels": [220, None]}, "shift": -20},
+    {"op": "translate", "nodes": {"inside": [0, 0, 200, 200]}, "by": [30, 0]},
+    {"op": "rotate", "region": {"circle": [400, 400, 60]}, "center": [400, 400], "degrees": 30},
+    {"op": "scale", "nodes": {"inside": [300, 300, 500, 500]}, "center": [400, 400], "factor": 1.2},
+    {"op": "scale_radii", "region": {"rect": [200, 100, 300, 200]}, "factor": 0.8},
+    {"op": "copy", "region": {"circle": [250, 150, 20]}, "offset": [60, 0]},
+    {"op": "delete_splines", "region": {"rect": [0, 450, 60, 511]}},
+]}
+
+
+def best_of(cmd, n=5):
+    best = None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "SPLINETREE_FSYNC": "0"})
+        t = (time.perf_counter() - t0) * 1000
+        best = t if best is None or t < best else best
+    return best
+
+
+for op in SCRIPT["operations"]:
+    op["allow_empty"] = True  # the same script on both presets (compact has fewer levels)
+
+with tempfile.TemporaryDirectory() as tmp:
+    script = os.path.join(tmp, "ten.json")
+    with open(script, "w") as f:
+        json.dump(SCRIPT, f)
+    print("| preset | container | nodes / splines | edit + render (ms) | edit + render + write .spt (ms) | phases (ms) |")
+    print("|---|---|---|---|---|---|")
+    for preset in ("paper", "compact"):
+        spt = os.path.join(tmp, preset + ".spt")
+        subprocess.run([os.path.join(BIN, "splinetree"), "encode", CAMERA, "-o", spt, "-q", "--preset", preset], check=True)
+        info = json.loads(subprocess.run([os.path.join(BIN, "splinetree"), "inspect", spt, "--json"], check=True, capture_output=True).stdout)
+        ch = info["channels"][0]
+        edit = [os.path.join(BIN, "splinetree-edit"), spt, script, "--render", os.path.join(tmp, "out.png")]
+        render_only = best_of(edit)
+        with_write = best_of(edit + ["-o", os.path.join(tmp, "out.spt")])
+        phases = subprocess.run(edit + ["--timing"], check=True, capture_output=True,
+                                env={**os.environ, "SPLINETREE_FSYNC": "0"}).stderr.decode().strip()
+        phases = {k: round(v, 1) for k, v in json.loads(phases.splitlines()[-1]).items()}
+        print(f"| {preset} | {os.path.getsize(spt) / 1e6:.2f} MB | {ch['node_count']} / {ch['spline_count']} | "
+              f"{render_only:.0f} | {with_write:.0f} | {phases} |")
