@@ -167,3 +167,36 @@ TEST(Augment, DocumentNodeIdsChecked) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(AugmentCoherent, FieldIsStandardNormalAndSmooth) {
+    const int n = 40000;
+    double sum = 0, sum2 = 0;
+    for (int i = 0; i < n; ++i) {
+        const double z = spt::normal_field(77, (i % 200) * 3.7, (i / 200) * 3.1, 20.0);
+        sum += z, sum2 += z * z;
+    }
+    EXPECT_NEAR(sum / n, 0.0, 0.1);  // correlated samples: loose bounds
+    EXPECT_NEAR(sum2 / n, 1.0, 0.15);
+    EXPECT_NEAR(spt::normal_field(77, 100.0, 100.0, 20.0), spt::normal_field(77, 100.01, 100.0, 20.0), 0.01);
+}
+
+TEST(AugmentCoherent, SamePositionSameMotionInEveryNode) {
+    // Node 1's cp 4 (30, 14) copied into node 2: with a shared centre and a field, both move alike.
+    spt::Splines s = sample_splines();
+    s.x[12] = 30;
+    s.y[12] = 14;
+    s.r[12] = 3;
+    spt::PerturbParams p;
+    p.sigma_factor = 1.0 / 6.0;
+    p.coherence_px = 40;
+    p.centre = spt::PerturbCentre::Selection;
+    spt::perturb_splines(s, 3, {}, p, 8, 100, 100);
+    EXPECT_EQ(s.x[4], s.x[12]);
+    EXPECT_EQ(s.y[4], s.y[12]);
+    EXPECT_EQ(s.r[4], s.r[12]);
+    EXPECT_NE(s.x[4], 30.0f);
+}
+
+}  // namespace

@@ -72,22 +72,48 @@ double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_
     return draw_from(range, params, standard_normal(key));
 }
 
-double normal_field(std::uint64_t key, double x, double y, double cell) {
+namespace {
+
+std::int64_t grid_index(double g) {
+    return static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, std::floor(g))));  // NaN -> -4e18
+}
+
+double corner_normal(std::uint64_t key, std::int64_t cx, std::int64_t cy) {
+    return standard_normal(mix_key(mix_key(key, static_cast<std::uint64_t>(cx)), static_cast<std::uint64_t>(cy)));
+}
+
+// Smoothstep-weighted, variance-normalized interpolation of the four corner values.
+template <class Corner>
+double field_at(double x, double y, double cell, Corner&& corner) {
     const double gx = x / cell, gy = y / cell;
-    const double fx0 = std::floor(gx), fy0 = std::floor(gy);
-    double fx = gx - fx0, fy = gy - fy0;
+    const std::int64_t ix = grid_index(gx), iy = grid_index(gy);
+    double fx = std::fmin(1.0, std::fmax(0.0, gx - double(ix)));
+    double fy = std::fmin(1.0, std::fmax(0.0, gy - double(iy)));
     fx = fx * fx * (3.0 - 2.0 * fx);
     fy = fy * fy * (3.0 - 2.0 * fy);
-    // Grid indices as 64-bit integers (coordinates are bounded by the image size in practice).
-    const auto ix = static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, fx0)));
-    const auto iy = static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, fy0)));
-    auto corner = [&](std::int64_t cx, std::int64_t cy) {
-        return standard_normal(mix_key(mix_key(key, static_cast<std::uint64_t>(cx)), static_cast<std::uint64_t>(cy)));
-    };
     const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
     const double sum = w00 * corner(ix, iy) + w10 * corner(ix + 1, iy) + w01 * corner(ix, iy + 1) +
                        w11 * corner(ix + 1, iy + 1);
     return sum / std::sqrt(w00 * w00 + w10 * w10 + w01 * w01 + w11 * w11);
+}
+
+// The corner values of one field over a rectangle of grid cells, computed once (the same
+// numbers as corner_normal, so the result does not depend on the cache).
+struct FieldCache {
+    std::int64_t ix0 = 0, iy0 = 0, nx = 0, ny = 0;
+    std::vector<double> values;
+    std::uint64_t key = 0;
+    double at(std::int64_t cx, std::int64_t cy) const {
+        const std::int64_t i = cx - ix0, j = cy - iy0;
+        if (i < 0 || j < 0 || i >= nx || j >= ny) return corner_normal(key, cx, cy);
+        return values[std::size_t(j * nx + i)];
+    }
+};
+
+}  // namespace
+
+double normal_field(std::uint64_t key, double x, double y, double cell) {
+    return field_at(x, y, cell, [&](std::int64_t cx, std::int64_t cy) { return corner_normal(key, cx, cy); });
 }
 
 std::uint64_t fnv1a64(const void* data, std::size_t size) {
@@ -137,6 +163,37 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
         if (count > 0) cx = sx / double(count), cy = sy / double(count);
     }
 
+    // Coherent mode: the corner values of the five fields over the selected control points.
+    const bool coherent = params.coherence_px > 0;
+    const std::uint64_t field_key = mix_key(mix_key(seed, channel_key), 0xf1e1dull);
+    FieldCache fields[6];
+    if (coherent) {
+        double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+        for (std::size_t n = 0; n < node_count; ++n) {
+            if (!is_selected(n)) continue;
+            const auto [b, e] = node_cp_range(n);
+            for (std::size_t i = b; i < e; ++i) {
+                if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+                x0 = std::fmin(x0, s.x[i]), x1 = std::fmax(x1, s.x[i]);
+                y0 = std::fmin(y0, s.y[i]), y1 = std::fmax(y1, s.y[i]);
+            }
+        }
+        const double cell = params.coherence_px;
+        for (std::uint64_t tag = kDispX; tag <= kScale; ++tag) {
+            FieldCache& f = fields[tag];
+            f.key = mix_key(field_key, tag);
+            if (!(x0 <= x1 && y0 <= y1)) continue;
+            const std::int64_t ix0 = grid_index(x0 / cell), ix1 = grid_index(x1 / cell) + 1;
+            const std::int64_t iy0 = grid_index(y0 / cell), iy1 = grid_index(y1 / cell) + 1;
+            if (ix1 - ix0 > 4096 || iy1 - iy0 > 4096 || (ix1 - ix0 + 1) * (iy1 - iy0 + 1) > (1 << 20)) continue;
+            f.ix0 = ix0, f.iy0 = iy0, f.nx = ix1 - ix0 + 1, f.ny = iy1 - iy0 + 1;
+            f.values.resize(std::size_t(f.nx * f.ny));
+            for (std::int64_t j = 0; j < f.ny; ++j)
+                for (std::int64_t i = 0; i < f.nx; ++i)
+                    f.values[std::size_t(j * f.nx + i)] = corner_normal(f.key, ix0 + i, iy0 + j);
+        }
+    }
+
     const double deg = std::numbers::pi / 180.0;
     for (std::size_t n = 0; n < node_count; ++n) {
         if (!is_selected(n)) continue;
@@ -150,14 +207,14 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
             ncy = sy / double(e - b);
         }
         const std::uint64_t node_key = mix_key(mix_key(seed, channel_key), n);
-        const std::uint64_t field_key = mix_key(mix_key(seed, channel_key), 0xf1e1dull);
-        const bool coherent = params.coherence_px > 0;
         for (std::size_t i = b; i < e; ++i) {
             const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
             const double x0 = s.x[i], y0 = s.y[i];
             auto z = [&](std::uint64_t tag) {
-                return coherent ? normal_field(mix_key(field_key, tag), x0, y0, params.coherence_px)
-                                : standard_normal(mix_key(key, tag));
+                if (!coherent) return standard_normal(mix_key(key, tag));
+                const FieldCache& f = fields[tag];
+                return field_at(x0, y0, params.coherence_px,
+                                [&](std::int64_t cx, std::int64_t cy) { return f.at(cx, cy); });
             };
             double x = x0 + draw_from(params.displacement, params, z(kDispX));
             double y = y0 + draw_from(params.displacement, params, z(kDispY));
