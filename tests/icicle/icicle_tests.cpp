@@ -27,6 +27,10 @@ struct Case {
     int connectivity;
 };
 
+void PrintTo(const Case& c, std::ostream* os) {
+    *os << c.image << (c.kind == TreeKind::Max ? " max-tree " : " min-tree ") << c.connectivity << "-connected";
+}
+
 Channel channel_of(const std::string& image, TreeKind kind, int connectivity) {
     ImageReadOptions ro;
     ro.to_gray = true;

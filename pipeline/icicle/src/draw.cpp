@@ -109,16 +109,27 @@ std::string caption(const IcicleScene& s, const Channel& c) {
     return text;
 }
 
-// Selection outline rectangle of a node (at least one pixel), plot coordinates.
+// Selection outline rectangle of a node, plot coordinates: its pixel rectangle, grown around
+// its centre to at least kMinOutline px each way (so a tiny node's selection stays visible),
+// kept inside the plot.
+constexpr int kMinOutline = 8;
+void grow(int& a0, int& a1, int limit) {
+    if (a1 - a0 < kMinOutline) {
+        const int c = (a0 + a1) / 2;
+        a0 = c - kMinOutline / 2;
+        a1 = a0 + kMinOutline;
+    }
+    if (a0 < 0) a1 -= a0, a0 = 0;
+    if (a1 > limit) a0 -= a1 - limit, a1 = limit;
+    a0 = std::max(a0, 0);
+}
 void node_pixel_rect(const IcicleLayout& L, std::uint32_t v, int& x0, int& x1, int& y0, int& y1) {
     x0 = icicle_px(L.x0[v]);
-    x1 = std::max(icicle_px(L.x1[v]), x0 + 1);
+    x1 = icicle_px(L.x1[v]);
     y0 = icicle_px(L.y0[v]);
-    y1 = std::max(icicle_px(L.y1[v]), y0 + 1);
-    x1 = std::min(x1, int(L.width));
-    x0 = std::min(x0, x1 - 1);
-    y1 = std::min(y1, int(L.height));
-    y0 = std::min(y0, y1 - 1);
+    y1 = icicle_px(L.y1[v]);
+    grow(x0, x1, int(L.width));
+    grow(y0, y1, int(L.height));
 }
 
 std::string node_title(const IcicleScene& s, const Channel& c, std::uint32_t v, const std::vector<std::uint64_t>& skel,
@@ -184,7 +195,7 @@ std::vector<std::uint8_t> rasterize_icicle(const IcicleScene& s, const Channel& 
             }
         }
     }
-    // Selection outlines (2 px inside the node's rectangle; small nodes filled).
+    // Selection outlines (2 px inside the node's rectangle, grown to at least 8 x 8 px).
     for (std::uint32_t v : s.selected) {
         int x0, x1, y0, y1;
         node_pixel_rect(s.layout, v, x0, x1, y0, y1);
