@@ -20,6 +20,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -545,11 +546,22 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
     int free_slots = slots;
     std::vector<int> slots_of(n, 0);
     std::vector<bool> started(n, false);
-    std::vector<int> ready;      // steps whose keys are known and that are not cached
+    // Ready: keys known, not cached. Highest priority first, ties in plan order (deterministic).
+    std::set<std::pair<int, int>> ready;  // (-priority, step)
+    std::set<int> running_steps;
     std::map<int, std::string> keys;
     bool stop = false;
     int running = 0;
     std::vector<std::string> failures;
+    // Dependency counts and dependents: a step is resolved once, when its last input settles.
+    std::vector<int> waiting_on(n, 0);
+    std::vector<std::vector<int>> dependents(n);
+    for (std::size_t i = 0; i < n; ++i)
+        for (int d : plan.steps[i].deps) {
+            ++waiting_on[i];
+            dependents[std::size_t(d)].push_back(int(i));
+        }
+    std::vector<int> worklist;
 
     auto settle = [&](int i) {  // a step became Cached / Ran / Failed / Skipped
         ++progress.finished;
@@ -558,82 +570,75 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (r.state == StepResult::Ran) ++summary.ran;
         if (r.state == StepResult::Skipped) ++summary.skipped;
         if (r.state == StepResult::Failed) ++summary.failed;
+        for (int c : dependents[std::size_t(i)])
+            if (--waiting_on[std::size_t(c)] == 0) worklist.push_back(c);
     };
 
-    // Resolves every step whose inputs are known: cached, failed upstream, or ready to run.
-    auto advance = [&]() {
-        bool changed = true;
-        while (changed) {
-            changed = false;
-            for (std::size_t i = 0; i < n; ++i) {
-                if (results[i].state != StepResult::Pending || started[i]) continue;
-                if (std::find(ready.begin(), ready.end(), int(i)) != ready.end()) continue;
-                const Step& s = plan.steps[i];
-                const Image& im = plan.images[std::size_t(s.image)];
-                bool inputs_known = true, upstream_failed = false;
-                for (int d : s.deps) {
-                    const auto st = results[std::size_t(d)].state;
-                    if (st == StepResult::Failed || st == StepResult::Skipped) upstream_failed = true;
-                    else if (st != StepResult::Cached && st != StepResult::Ran) inputs_known = false;
-                }
-                if (s.uses_image && !im.error.empty()) {
-                    if (s.stage == Stage::Encode) {
-                        results[i].state = StepResult::Failed;
-                        results[i].exit_code = im.exit_code;
-                        results[i].error = im.error;
-                        failures.push_back(im.path + ": " + stage_name(s.stage) + " failed: " + im.error);
-                        progress.error("splinetree-make: " + failures.back());
-                        log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path);
-                    } else {
-                        results[i].state = StepResult::Skipped;
-                    }
-                    settle(int(i));
-                    changed = true;
-                    continue;
-                }
-                if (upstream_failed) {
-                    results[i].state = StepResult::Skipped;
-                    settle(int(i));
-                    changed = true;
-                    continue;
-                }
-                if (!inputs_known) continue;
-                const std::string key = key_of(int(i));
-                results[i].key = key;
-                if (cache.lookup(key, s.ext, results[i])) {
-                    results[i].state = StepResult::Cached;
-                    try {
-                        publish(int(i));
-                    } catch (const Error& e) {
-                        results[i].state = StepResult::Failed;
-                        results[i].exit_code = e.exit_code;
-                        results[i].error = e.what();
-                        failures.push_back(im.path + ": " + e.what());
-                        progress.error("splinetree-make: " + failures.back());
-                    }
-                    settle(int(i));
-                    changed = true;
-                } else {
-                    keys[int(i)] = key;
-                    ready.push_back(int(i));
-                    ++progress.to_run;
-                }
-            }
+    // Resolves a step whose inputs have all settled: skipped, cached (published), or ready.
+    auto resolve = [&](std::size_t i) {
+        const Step& s = plan.steps[i];
+        const Image& im = plan.images[std::size_t(s.image)];
+        bool upstream_failed = false;
+        for (int d : s.deps) {
+            const auto st = results[std::size_t(d)].state;
+            if (st != StepResult::Cached && st != StepResult::Ran) upstream_failed = true;
         }
-        // Highest priority first; ties in plan order (deterministic).
-        std::stable_sort(ready.begin(), ready.end(), [&](int a, int b) {
-            return plan.steps[std::size_t(a)].priority > plan.steps[std::size_t(b)].priority;
-        });
+        if (s.uses_image && !im.error.empty()) {
+            if (s.stage == Stage::Encode) {
+                results[i].state = StepResult::Failed;
+                results[i].exit_code = im.exit_code;
+                results[i].error = im.error;
+                failures.push_back(im.path + ": " + stage_name(s.stage) + " failed: " + im.error);
+                progress.error("splinetree-make: " + failures.back());
+                log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path);
+            } else {
+                results[i].state = StepResult::Skipped;
+            }
+            settle(int(i));
+            return;
+        }
+        if (upstream_failed) {
+            results[i].state = StepResult::Skipped;
+            settle(int(i));
+            return;
+        }
+        const std::string key = key_of(int(i));
+        results[i].key = key;
+        if (cache.lookup(key, s.ext, results[i])) {
+            results[i].state = StepResult::Cached;
+            try {
+                publish(int(i));
+            } catch (const Error& e) {
+                results[i].state = StepResult::Failed;
+                results[i].exit_code = e.exit_code;
+                results[i].error = e.what();
+                failures.push_back(im.path + ": " + e.what());
+                progress.error("splinetree-make: " + failures.back());
+            }
+            settle(int(i));
+        } else {
+            keys[int(i)] = key;
+            ready.insert({-s.priority, int(i)});
+            ++progress.to_run;
+        }
     };
+    auto advance = [&]() {
+        while (!worklist.empty()) {
+            const int i = worklist.back();
+            worklist.pop_back();
+            resolve(std::size_t(i));
+        }
+    };
+    for (std::size_t i = n; i-- > 0;)
+        if (waiting_on[i] == 0) worklist.push_back(int(i));
 
     auto running_label = [&]() {
         std::string text;
         int count = 0;
-        for (std::size_t i = 0; i < n; ++i)
-            if (started[i] && results[i].state == StepResult::Pending) {
-                if (count++ < 2) text += (text.empty() ? "" : ", ") + std::string(stage_name(plan.steps[i].stage)) + " " +
-                                         plan.images[std::size_t(plan.steps[i].image)].name;
-            }
+        for (int i : running_steps)
+            if (count++ < 2)
+                text += (text.empty() ? "" : ", ") + std::string(stage_name(plan.steps[std::size_t(i)].stage)) + " " +
+                        plan.images[std::size_t(plan.steps[std::size_t(i)].image)].name;
         if (count > 2) text += ", ...";
         return text;
     };
@@ -644,8 +649,9 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         // Dispatch: spare threads go to the stage tools' own -j (per-node parallelism) when there
         // are fewer runnable steps than workers.
         while (!stop && free_slots > 0 && !ready.empty()) {
-            const int i = ready.front();
+            const int i = ready.begin()->second;
             ready.erase(ready.begin());
+            running_steps.insert(i);
             const Step& s = plan.steps[std::size_t(i)];
             int give = 1;
             if (is_threaded(s.stage)) give = std::max(1, free_slots / int(ready.size() + 1));
@@ -666,6 +672,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
             done_queue.pop_front();
         }
         threads[std::size_t(d.step)].join();
+        running_steps.erase(d.step);
         --running;
         free_slots += slots_of[std::size_t(d.step)];
         const Step& s = plan.steps[std::size_t(d.step)];
