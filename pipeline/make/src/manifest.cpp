@@ -237,6 +237,7 @@ std::vector<Image> expand_inputs(const Manifest& m) {
         images.push_back(std::move(im));
     };
     const std::string where = m.source.empty() ? std::string("splinetree-make") : m.source;
+    const std::string out_abs = m.out_dir.empty() ? std::string() : fs::absolute(m.out_dir).lexically_normal().string();
     for (const auto& in : m.inputs) {
         InputSpec::Kind kind = in.kind;
         if (kind == InputSpec::Auto) {
@@ -279,7 +280,23 @@ std::vector<Image> expand_inputs(const Manifest& m) {
             }
         }
         std::sort(found.begin(), found.end());
-        for (const auto& f : found) add(f, in.encode);
+        for (const auto& f : found) {
+            // Folders and globs never pick up the driver's own outputs (NAME.rebuilt.png, thumbnails)
+            // when the output folder lies among the inputs.
+            if (kind != InputSpec::File && kind != InputSpec::List && !out_abs.empty()) {
+                const std::string abs = fs::absolute(f).lexically_normal().string();
+                const std::string name = fs::path(f).filename().string();
+                auto ends = [&](const std::string& suffix) {
+                    return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+                };
+                const bool inside = abs.size() > out_abs.size() && abs.compare(0, out_abs.size(), out_abs) == 0 &&
+                                    abs[out_abs.size()] == '/';
+                if (inside && (ends(".rebuilt.png") || ends(".icicle.png") || abs.find("/.splinetree-") != std::string::npos ||
+                               abs.find("_files/") != std::string::npos))
+                    continue;
+            }
+            add(f, in.encode);
+        }
     }
     std::sort(images.begin(), images.end(), [](const Image& a, const Image& b) { return a.path < b.path; });
     std::map<std::string, std::string> names;

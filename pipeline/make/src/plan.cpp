@@ -139,7 +139,9 @@ Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo)
             return t;
         }
     }
-    const std::string command = "'" + path + "' --version 2>/dev/null";
+    std::string quoted = "'";
+    for (char c : path) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    const std::string command = quoted + "' --version 2>/dev/null";
     FILE* pipe = ::popen(command.c_str(), "r");
     if (!pipe) fail(kExitIo, path + ": cannot run --version");
     std::array<char, 512> buffer{};
