@@ -352,6 +352,11 @@ class Manifests(Workdir):
         self.assertIn("broken.json", r.stderr)
         self.assertEqual(make(self.path("nothere.json"), check=False).returncode, 66)
         self.assertEqual(make(self.path("img"), check=False).returncode, 64)  # short form without --out
+        # The output folder among the inputs: the driver's own images are not taken as inputs.
+        write_images(self.path("both"), ["camera"])
+        shutil.copy(self.path("both", "camera.png"), self.path("both", "camera.rebuilt.png"))
+        r = make(self.path("both"), "--out", self.path("both"), "-n")
+        self.assertIn("1 step would run", r.stdout)
         # Two inputs with one name: their outputs would collide.
         write_images(self.path("other"), ["camera"])
         r = make(self.path("img"), self.path("other"), "--out", self.path("o"), check=False)
