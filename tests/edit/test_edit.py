@@ -231,6 +231,22 @@ class Operations(EditCase):
         self.assertAlmostEqual(c[0], 90, delta=0.5)
 
 
+    def test_perturb_is_seeded_and_keeps_the_shape(self):
+        spt = self.encode(nested_image())
+        original = self.render(spt) > 50
+        small = {"op": "perturb", "seed": 3, "displacement": [-2, 2], "rotation": [-3, 3], "scale": [0.95, 1.05],
+                 "radius_scale": [0.95, 1.05], "sigma_factor": 0.1667, "clamp": True}
+        a, b = self.edit(spt, script(small)), self.edit(spt, script(small))
+        with open(a, "rb") as fa, open(b, "rb") as fb:
+            self.assertEqual(fa.read(), fb.read())
+        varied = self.render(a) > 50
+        iou = (varied & original).sum() / (varied | original).sum()
+        self.assertGreater(iou, 0.9)
+        self.assertFalse(np.array_equal(varied, original))
+        other = self.render(self.edit(spt, script({**small, "seed": 4}))) > 50
+        self.assertFalse(np.array_equal(varied, other))
+
+
 class Selectors(EditCase):
     """Selector counts (from --report) against independent computations on the tree."""
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "spt/augment.hpp"
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
 #include "spt/errors.hpp"
@@ -360,6 +361,24 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     for (std::size_t k = 0; k < splines.size(); ++k)
                         if (splines[k]) report.points_touched += s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
                     ch.splines = std::move(b.out);
+                    break;
+                }
+                case OpKind::Perturb: {
+                    const PerturbSpec& q = op.perturb;
+                    PerturbParams params;
+                    params.displacement = {q.displacement[0], q.displacement[1]};
+                    params.radius_scale = {q.radius_scale[0], q.radius_scale[1]};
+                    params.rotation = {q.rotation[0], q.rotation[1]};
+                    params.scale = {q.scale[0], q.scale[1]};
+                    params.sigma_factor = q.sigma_factor;
+                    params.clamp = q.clamp;
+                    params.centre = PerturbCentre(q.centre);
+                    params.coherence_px = q.coherence_px;
+                    // channel_key 0: coincident control points of every channel move alike.
+                    perturb_splines(ch.splines, t.size(), nodes, params, q.seed, int(doc.width), int(doc.height), 0);
+                    for (std::uint32_t n = 0; n < t.size(); ++n)
+                        if (nodes[n]) report.points_touched += ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n + 1]] -
+                                                               ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n]];
                     break;
                 }
                 case OpKind::Paste: {

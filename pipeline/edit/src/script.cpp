@@ -227,7 +227,7 @@ constexpr OpSpec kOps[] = {
     {"offset_radii", OpKind::OffsetRadii, true}, {"set_degree", OpKind::SetDegree, true},
     {"insert_point", OpKind::InsertPoint, true}, {"add_spline", OpKind::AddSpline, false},
     {"delete_splines", OpKind::DeleteSplines, true}, {"copy", OpKind::Copy, true},
-    {"paste", OpKind::Paste, true},
+    {"paste", OpKind::Paste, true},              {"perturb", OpKind::Perturb, false},
 };
 
 Operation parse_operation(const Node& n, const std::filesystem::path& script_dir) {
@@ -337,6 +337,43 @@ Operation parse_operation(const Node& n, const std::filesystem::path& script_dir
             std::tie(op.dx, op.dy) = need("offset").pair();
             if (optional("cut")) op.cut = n.at("cut").boolean();
             break;
+        case OpKind::Perturb: {
+            PerturbSpec& p = op.perturb;
+            p.seed = std::uint64_t(need("seed").integer(0, (1ll << 53)));
+            auto range = [&](const char* key, double* out) {
+                if (!optional(key)) return;
+                std::tie(out[0], out[1]) = n.at(key).pair();
+                if (out[0] > out[1]) n.at(key).bad("expected [min, max] with min <= max");
+            };
+            range("displacement", p.displacement);
+            range("radius_scale", p.radius_scale);
+            range("rotation", p.rotation);
+            range("scale", p.scale);
+            if (optional("sigma_factor")) {
+                p.sigma_factor = n.at("sigma_factor").number();
+                if (p.sigma_factor < 0) n.at("sigma_factor").bad("negative deviation factor");
+            }
+            if (optional("clamp")) p.clamp = n.at("clamp").boolean();
+            if (optional("centre")) {
+                const std::string c = n.at("centre").string();
+                if (c == "node") p.centre = 0;
+                else if (c == "selection") p.centre = 1;
+                else if (c == "image") p.centre = 2;
+                else n.at("centre").bad("expected \"node\", \"selection\" or \"image\"");
+            }
+            if (optional("coherence")) {
+                p.coherence_px = n.at("coherence").number();
+                if (p.coherence_px < 0) n.at("coherence").bad("negative coherence length");
+            }
+            if (!n.has("nodes")) {  // default: every node but the root (the paper's augmentation)
+                Selector root;
+                root.kind = SelectorKind::Ids;
+                root.ids = {0};
+                op.nodes.kind = SelectorKind::Minus;
+                op.nodes.operands = {Selector{}, root};
+            }
+            break;
+        }
         case OpKind::Paste: {
             std::tie(op.dx, op.dy) = need("offset").pair();
             std::filesystem::path source = need("from").string();

@@ -65,7 +65,17 @@ enum class OpKind : std::uint8_t {
     Remove, Restore, RemoveSubtree, Keep, SetLevel,
     // local (control points)
     DeletePoints, Translate, Rotate, Scale, ScaleRadii, OffsetRadii, SetDegree, InsertPoint,
-    AddSpline, DeleteSplines, Copy, Paste,
+    AddSpline, DeleteSplines, Copy, Paste, Perturb,
+};
+
+// The augmentation's random per-control-point perturbation (pipeline/augment), as an edit.
+struct PerturbSpec {
+    double displacement[2] = {-15, 15}, radius_scale[2] = {0.75, 1.5}, rotation[2] = {-15, 15}, scale[2] = {0.75, 1.5};
+    double sigma_factor = 1.0;
+    bool clamp = false;
+    int centre = 0;  // 0 node, 1 selection, 2 image (spt::PerturbCentre)
+    double coherence_px = 0;
+    std::uint64_t seed = 0;
 };
 
 struct ControlPoint {
@@ -100,6 +110,7 @@ struct Operation {
     std::string source;                 // paste: other container (resolved path)
     Selector into;                      // paste: parent node in this container (default root)
     bool has_into = false;
+    PerturbSpec perturb;                // perturb
 };
 
 struct Script {
