@@ -338,6 +338,35 @@ class BadInput(Workdir):
         self.assertEqual(sorted(os.listdir(self.dir)), ["cut.spt", "fig2.spt", "junk.spt"])
 
 
+@unittest.skipUnless(os.path.exists(os.path.join(BIN, "splinetree-edit")), "splinetree-edit not built")
+class RemovedAfterEdit(Workdir):
+    """Nodes removed by `edit` are drawn translucent; locate skips them on the splines."""
+
+    def test_remove_subtree(self):
+        spt, edited = self.path("f.spt"), self.path("e.spt")
+        tool("encode", FIGURE2, "-o", spt, "--preset", "paper", "-q")
+        with open(self.path("rm.json"), "w") as f:
+            json.dump({"splinetree_edit": 1, "operations": [{"op": "remove_subtree", "nodes": {"ids": [2]}}]}, f)
+        tool("edit", spt, self.path("rm.json"), "-o", edited, "-q")
+        tool("icicle", edited, "-o", self.path("e.svg"), "-q")
+        root = ET.parse(self.path("e.svg")).getroot()
+        faded = {int(g.get("data-node")) for g in root.iter(SVG + "g")
+                 if g.get("class") == "node" and g.get("opacity") == "0.35"}
+        self.assertEqual(faded, {2, 4, 6})
+        self.assertIn("removed", [g.find(SVG + "title").text.splitlines()[-1] for g in root.iter(SVG + "g")
+                                  if g.get("data-node") == "2"][0])
+        tool("icicle", spt, "-o", self.path("a.png"), "-q")
+        tool("icicle", edited, "-o", self.path("b.png"), "-q")
+        a, b = io.imread(self.path("a.png")).astype(int), io.imread(self.path("b.png")).astype(int)
+        changed = np.any(a != b, axis=2)
+        self.assertTrue(changed.any())
+        self.assertTrue(np.all(b[changed] >= a[changed]), "removed nodes are lighter (translucent over white)")
+        chain = json.loads(tool("locate", edited, 88, 40, "--json").stdout)["chain"]
+        self.assertEqual([n["node"] for n in chain], [0])
+        chain = json.loads(tool("locate", spt, 88, 40, "--json").stdout)["chain"]
+        self.assertEqual([n["node"] for n in chain], [6, 4, 2, 0])
+
+
 class Determinism(Workdir):
     def test_same_bytes(self):
         crop = self.path("crop.png")
