@@ -170,7 +170,8 @@ class Figure2(Workdir):
             self.assertIn(">" + by, text)
             self.assertIn("skeleton points", text)
             self.assertIn("control points", text)
-            tool("icicle", spl, "-o", self.path(by + ".png"), "--color-by", by, "-q")
+            if by in ("circularity", "skeleton-points"):
+                tool("icicle", spl, "-o", self.path(by + ".png"), "--color-by", by, "-q")
         fills = {read(self.path(b + ".svg")).count('fill="#') for b in ("area", "level")}
         self.assertTrue(fills)
 

@@ -37,7 +37,7 @@ std::vector<std::uint32_t> locate_from_pixel_map(const Channel& c, std::uint32_t
 }
 
 std::vector<std::uint32_t> locate_from_splines(const Channel& c, std::uint32_t w, std::uint32_t h, std::uint32_t x,
-                                               std::uint32_t y) {
+                                               std::uint32_t y, const std::vector<PixelRect>* boxes) {
     check_pixel(c, w, h, x, y);
     const std::size_t n = c.tree.size();
     if (!c.has_splines || c.splines.node_spline_offset.size() != n + 1)
@@ -53,7 +53,7 @@ std::vector<std::uint32_t> locate_from_splines(const Channel& c, std::uint32_t w
         if (c.splines.node_spline_offset[v] == c.splines.node_spline_offset[v + 1]) continue;
         const std::uint16_t lv = c.tree.level[v], lb = c.tree.level[best];
         if (best != 0 && (c.kind == TreeKind::Max ? lv < lb : lv > lb)) continue;
-        const PixelRect box = node_bbox(c.splines, v, iw, ih);
+        const PixelRect box = boxes != nullptr && boxes->size() == n ? (*boxes)[v] : node_bbox(c.splines, v, iw, ih);
         if (ix < box.x0 || ix >= box.x1 || iy < box.y0 || iy >= box.y1) continue;
         rasterize_node(c.splines, v, iw, ih, scratch, mask);
         if (mask.at(ix, iy)) best = v;

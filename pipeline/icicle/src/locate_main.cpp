@@ -61,12 +61,15 @@ int main(int argc, char** argv) {
                     spt::fail(spt::kExitUsage, input + ": pixel (" + std::to_string(coords[k]) + ", " +
                                                    std::to_string(coords[k + 1]) + ") is outside the " +
                                                    std::to_string(doc.width) + "x" + std::to_string(doc.height) + " image");
+            spt::NodeBBoxCache cache;
+            if (source == "splines" && coords.size() > 2)
+                cache = spt::build_bbox_cache(c.splines, c.tree.size(), int(doc.width), int(doc.height));
             for (std::size_t k = 0; k < coords.size(); k += 2) {
                 const long x = coords[k], y = coords[k + 1];
                 std::vector<std::uint32_t> chain;
                 try {
                     chain = source == "tree" ? spt::locate_from_pixel_map(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y))
-                                             : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y));
+                                             : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y), &cache.box);
                 } catch (const spt::Error& e) {
                     spt::fail(e.exit_code, input + ": " + e.what());
                 }

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "spt/document.hpp"
+#include "spt/render.hpp"
 
 namespace spt {
 
@@ -150,7 +151,9 @@ std::vector<std::uint32_t> locate_from_pixel_map(const Channel& channel, std::ui
 // From the splines: the node the renderer paints at the pixel (among the nodes with splines, not
 // removed, whose rendered shape covers it: the highest level for a max-tree, lowest for a
 // min-tree, ties to the highest id; the root if none), then its ancestors.
+// `boxes` (optional, from build_bbox_cache) saves recomputing the nodes' bboxes per pixel.
 std::vector<std::uint32_t> locate_from_splines(const Channel& channel, std::uint32_t w, std::uint32_t h,
-                                               std::uint32_t x, std::uint32_t y);
+                                               std::uint32_t x, std::uint32_t y,
+                                               const std::vector<PixelRect>* boxes = nullptr);
 
 }  // namespace spt
