@@ -10,7 +10,8 @@
    10 most relevant levels (--preset paper --layers 10), two digits at a time (-j1 each).
 4. 15 variants per digit with splinetree-augment (one call over the 500 containers, -j2),
    downscaled to 28x28 (area average).
-5. RBF SVM (scikit-learn SVC, the same hyper-parameters for every training set) trained on the
+5. RBF SVM (scikit-learn SVC, C = 2, gamma = 1/784 by default; the same hyper-parameters for
+   every training set) trained on the
    500 originals, on originals + 7,500 spline variants, and on originals + 7,500 variants of
    two classic augmentations (random affine; elastic distortion, Simard et al. 2003), each
    evaluated on the 10,000 test digits. Prints Table 1 and the accuracies; writes Fig. 16.
@@ -146,9 +147,12 @@ def main():
     ap.add_argument("--spline", action="append", metavar="NAME=OPTIONS",
                     help="a spline augmentation: a name and extra options of splinetree-augment (the paper's "
                          "ranges are its defaults); repeatable. Default: " + " ; ".join(DEFAULT_SPLINE))
-    ap.add_argument("--svm-C", type=float, default=1.0)
+    ap.add_argument("--svm-C", type=float, default=2.0,
+                    help="the paper gives no hyper-parameters: C = 2 with gamma = auto puts the 50-MNIST baseline "
+                         "at the paper's 0.83 (C = 1: 0.79, C = 5: 0.87)")
     ap.add_argument("--svm-gamma", default="auto",
-                    help="auto = 1/784, scikit-learn's default before 0.22 (the paper's era); or scale, or a number")
+                    help="auto = 1/784, scikit-learn's default before 0.22 (the paper's era); or scale (today's "
+                         "default), or a number")
     ap.add_argument("--no-baselines", action="store_true")
     ap.add_argument("--skip-encode", action="store_true", help="reuse the containers in WORK/spt")
     ap.add_argument("--fig", default=os.path.join(REPO, "docs", "fig16.png"))
