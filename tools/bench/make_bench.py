@@ -11,7 +11,9 @@ The machine's load average is recorded with every figure (other builds share the
 import argparse
 import datetime
 import json
+import multiprocessing
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -45,14 +47,43 @@ def scaled(name, size):
     return np.clip(np.round(b), 0, 255).astype(np.uint8)
 
 
+CPU = {}
+
+
 def timed(cmd):
+    """Wall time, result, mean load; CPU[id(result)] = user + sys seconds of the command and all
+    its descendants (RUSAGE_CHILDREN counts every reaped descendant)."""
     before = load()
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True)
     dt = time.perf_counter() - t
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
+    CPU[id(r)] = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     return dt, r, (before + load()) / 2
+
+
+def spin(_):
+    x = 0
+    for i in range(6_000_000):
+        x += i
+    return x
+
+
+def machine_speedup():
+    """What two processes get over one right now: 2 * t(1 spin) / t(2 spins at once). 2.0 on two
+    idle cores; less when other work shares them."""
+    t = time.perf_counter()
+    spin(0)
+    t1 = time.perf_counter() - t
+    with multiprocessing.Pool(2) as pool:
+        pool.map(spin, [0, 0])  # warm
+        t = time.perf_counter()
+        pool.map(spin, [0, 0])
+        t2 = time.perf_counter() - t
+    return 2 * t1 / t2
 
 
 def main():
@@ -79,18 +110,22 @@ def main():
             pixels += b.shape[0] * b.shape[1]
             io.imsave(os.path.join(img, n + ".png"), b, check_contrast=False)
         base = [make, img, "--preset", a.preset, "-q"]
-        t1, _, l1 = timed(base + ["--out", os.path.join(tmp, "o1"), "-j1"])
-        print(f"20 images -j1: {t1:.2f} s (load {l1:.2f})", flush=True)
-        t2, _, l2 = timed(base + ["--out", os.path.join(tmp, "o2"), "-j2"])
-        print(f"20 images -j2: {t2:.2f} s (load {l2:.2f})", flush=True)
+        ms0 = machine_speedup()
+        t1, r1, l1 = timed(base + ["--out", os.path.join(tmp, "o1"), "-j1"])
+        print(f"20 images -j1: {t1:.2f} s, CPU {CPU[id(r1)]:.2f} s (load {l1:.2f})", flush=True)
+        t2, r2, l2 = timed(base + ["--out", os.path.join(tmp, "o2"), "-j2"])
+        ms1 = machine_speedup()
+        print(f"20 images -j2: {t2:.2f} s, CPU {CPU[id(r2)]:.2f} s (load {l2:.2f}); machine 2-process speed-up {ms0:.2f} / {ms1:.2f}", flush=True)
         cached = []
         for _ in range(5):
             tc, rc, lc = timed([make, img, "--preset", a.preset, "--out", os.path.join(tmp, "o2"), "-j2"])
             cached.append(tc)
         tc = min(cached)
         print(f"cached rerun: {tc * 1000:.1f} ms (best of 5; {rc.stderr.strip()})", flush=True)
-        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", ""))
-        rows.append(("20 images, cold, `-j2`", f"{t2:.2f} s", f"{l2:.1f}", f"speed-up {t1 / t2:.2f}x (goal 1.8x)"))
+        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", f"CPU {CPU[id(r1)]:.1f} s"))
+        rows.append(("20 images, cold, `-j2`", f"{t2:.2f} s", f"{l2:.1f}",
+                     f"speed-up {t1 / t2:.2f}x (goal 1.8x); CPU {CPU[id(r2)]:.1f} s; the machine's own 2-process "
+                     f"speed-up around these runs: {ms0:.2f}x before, {ms1:.2f}x after"))
         rows.append(("fully cached rerun (`-j2`, best of 5)", f"{tc * 1000:.1f} ms", f"{lc:.1f}",
                      f"{100 * tc / t2:.2f}% of the cold `-j2` run (goal 2%)"))
 
@@ -102,14 +137,17 @@ def main():
             io.imsave(os.path.join(big, "camera_big.png"), np.clip(np.round(b), 0, 255).astype(np.uint8), check_contrast=False)
             src = os.path.join(big, "camera_big.png")
             bb = [make, src, "--preset", a.big_preset, "-q"]
-            tb1, _, lb1 = timed(bb + ["--out", os.path.join(tmp, "b1"), "-j1"])
+            mb0 = machine_speedup()
+            tb1, rb1, lb1 = timed(bb + ["--out", os.path.join(tmp, "b1"), "-j1"])
             print(f"{a.big}px make -j1: {tb1:.2f} s (load {lb1:.2f})", flush=True)
-            tb2, _, lb2 = timed(bb + ["--out", os.path.join(tmp, "b2"), "-j2"])
-            print(f"{a.big}px make -j2: {tb2:.2f} s (load {lb2:.2f})", flush=True)
+            tb2, rb2, lb2 = timed(bb + ["--out", os.path.join(tmp, "b2"), "-j2"])
+            mb1 = machine_speedup()
+            print(f"{a.big}px make -j2: {tb2:.2f} s (load {lb2:.2f}); machine {mb0:.2f} / {mb1:.2f}", flush=True)
             same = open(os.path.join(tmp, "b1", "camera_big.spt"), "rb").read() == open(os.path.join(tmp, "b2", "camera_big.spt"), "rb").read()
-            rows.append((f"one {a.big}x{a.big} image, `make -j1`", f"{tb1:.2f} s", f"{lb1:.1f}", ""))
+            rows.append((f"one {a.big}x{a.big} image, `make -j1`", f"{tb1:.2f} s", f"{lb1:.1f}", f"CPU {CPU[id(rb1)]:.1f} s"))
             rows.append((f"one {a.big}x{a.big} image, `make -j2`", f"{tb2:.2f} s", f"{lb2:.1f}",
-                         f"speed-up {tb1 / tb2:.2f}x (goal 1.7x); containers identical: {same}"))
+                         f"speed-up {tb1 / tb2:.2f}x (goal 1.7x); CPU {CPU[id(rb2)]:.1f} s; containers identical: {same}; "
+                         f"machine's 2-process speed-up {mb0:.2f}x / {mb1:.2f}x"))
             phases = {}
             for j in (1, 2):
                 te, r, le = timed([encode, src, "-o", os.path.join(tmp, f"e{j}.spt"), "--preset", a.big_preset, "-q",
