@@ -95,6 +95,8 @@ def main():
     ap.add_argument("--big-preset", default="paper")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "make_results.md"))
     ap.add_argument("--skip-big", action="store_true")
+    ap.add_argument("--reps", type=int, default=2, help="cold runs of the 20 images per thread count (best kept)")
+    ap.add_argument("--big-reps", type=int, default=1)
     a = ap.parse_args()
     bin_dir = os.path.join(a.build, "bin")
     make = os.path.join(bin_dir, "splinetree-make")
@@ -110,24 +112,33 @@ def main():
             pixels += b.shape[0] * b.shape[1]
             io.imsave(os.path.join(img, n + ".png"), b, check_contrast=False)
         base = [make, img, "--preset", a.preset, "-q"]
-        ms0 = machine_speedup()
-        t1, r1, l1 = timed(base + ["--out", os.path.join(tmp, "o1"), "-j1"])
-        print(f"20 images -j1: {t1:.2f} s, CPU {CPU[id(r1)]:.2f} s (load {l1:.2f})", flush=True)
-        t2, r2, l2 = timed(base + ["--out", os.path.join(tmp, "o2"), "-j2"])
-        ms1 = machine_speedup()
-        print(f"20 images -j2: {t2:.2f} s, CPU {CPU[id(r2)]:.2f} s (load {l2:.2f}); machine 2-process speed-up {ms0:.2f} / {ms1:.2f}", flush=True)
+        ms = [machine_speedup()]
+        runs = {1: [], 2: []}
+        for rep in range(a.reps):
+            for j in (1, 2):
+                out = os.path.join(tmp, f"o{j}_{rep}")
+                t, r, l = timed(base + ["--out", out, f"-j{j}"])
+                runs[j].append((t, CPU[id(r)], l))
+                ms.append(machine_speedup())
+                print(f"20 images -j{j} (rep {rep}): {t:.2f} s, CPU {CPU[id(r)]:.2f} s (load {l:.2f}); machine {ms[-1]:.2f}", flush=True)
+                if rep or j == 1:
+                    shutil.rmtree(out)
+        t1, c1, l1 = min(runs[1])
+        t2, c2, l2 = min(runs[2])
         cached = []
         for _ in range(5):
-            tc, rc, lc = timed([make, img, "--preset", a.preset, "--out", os.path.join(tmp, "o2"), "-j2"])
+            tc, rc, lc = timed([make, img, "--preset", a.preset, "--out", os.path.join(tmp, "o2_0"), "-j2"])
             cached.append(tc)
         tc = min(cached)
         print(f"cached rerun: {tc * 1000:.1f} ms (best of 5; {rc.stderr.strip()})", flush=True)
-        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", f"CPU {CPU[id(r1)]:.1f} s"))
+        note = f"best of {a.reps}, alternating with the other" if a.reps > 1 else ""
+        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", f"CPU {c1:.1f} s; {note}; all: " +
+                     ", ".join(f"{t:.1f}" for t, _, _ in runs[1])))
         rows.append(("20 images, cold, `-j2`", f"{t2:.2f} s", f"{l2:.1f}",
-                     f"speed-up {t1 / t2:.2f}x (goal 1.8x); CPU {CPU[id(r2)]:.1f} s; the machine's own 2-process "
-                     f"speed-up around these runs: {ms0:.2f}x before, {ms1:.2f}x after"))
+                     f"**speed-up {t1 / t2:.2f}x** (goal 1.8x); CPU {c2:.1f} s; all: " + ", ".join(f"{t:.1f}" for t, _, _ in runs[2]) +
+                     f"; the machine's own 2-process speed-up between the runs: " + ", ".join(f"{m:.2f}" for m in ms)))
         rows.append(("fully cached rerun (`-j2`, best of 5)", f"{tc * 1000:.1f} ms", f"{lc:.1f}",
-                     f"{100 * tc / t2:.2f}% of the cold `-j2` run (goal 2%)"))
+                     f"**{100 * tc / t2:.2f}%** of the cold `-j2` run (goal 2%)"))
 
         if not a.skip_big:
             big = os.path.join(tmp, "big")
@@ -137,17 +148,25 @@ def main():
             io.imsave(os.path.join(big, "camera_big.png"), np.clip(np.round(b), 0, 255).astype(np.uint8), check_contrast=False)
             src = os.path.join(big, "camera_big.png")
             bb = [make, src, "--preset", a.big_preset, "-q"]
-            mb0 = machine_speedup()
-            tb1, rb1, lb1 = timed(bb + ["--out", os.path.join(tmp, "b1"), "-j1"])
-            print(f"{a.big}px make -j1: {tb1:.2f} s (load {lb1:.2f})", flush=True)
-            tb2, rb2, lb2 = timed(bb + ["--out", os.path.join(tmp, "b2"), "-j2"])
-            mb1 = machine_speedup()
-            print(f"{a.big}px make -j2: {tb2:.2f} s (load {lb2:.2f}); machine {mb0:.2f} / {mb1:.2f}", flush=True)
+            mb = [machine_speedup()]
+            big_runs = {1: [], 2: []}
+            for rep in range(a.big_reps):
+                for j in (1, 2):
+                    out = os.path.join(tmp, f"b{j}")
+                    shutil.rmtree(out, ignore_errors=True)
+                    t, r, l = timed(bb + ["--out", out, f"-j{j}"])
+                    big_runs[j].append((t, CPU[id(r)], l))
+                    mb.append(machine_speedup())
+                    print(f"{a.big}px make -j{j} (rep {rep}): {t:.2f} s, CPU {CPU[id(r)]:.2f} s (load {l:.2f}); machine {mb[-1]:.2f}", flush=True)
+            tb1, cb1, lb1 = min(big_runs[1])
+            tb2, cb2, lb2 = min(big_runs[2])
             same = open(os.path.join(tmp, "b1", "camera_big.spt"), "rb").read() == open(os.path.join(tmp, "b2", "camera_big.spt"), "rb").read()
-            rows.append((f"one {a.big}x{a.big} image, `make -j1`", f"{tb1:.2f} s", f"{lb1:.1f}", f"CPU {CPU[id(rb1)]:.1f} s"))
+            rows.append((f"one {a.big}x{a.big} image, `make -j1`", f"{tb1:.2f} s", f"{lb1:.1f}", f"CPU {cb1:.1f} s; all: " +
+                         ", ".join(f"{t:.1f}" for t, _, _ in big_runs[1])))
             rows.append((f"one {a.big}x{a.big} image, `make -j2`", f"{tb2:.2f} s", f"{lb2:.1f}",
-                         f"speed-up {tb1 / tb2:.2f}x (goal 1.7x); CPU {CPU[id(rb2)]:.1f} s; containers identical: {same}; "
-                         f"machine's 2-process speed-up {mb0:.2f}x / {mb1:.2f}x"))
+                         f"**speed-up {tb1 / tb2:.2f}x** (goal 1.7x); CPU {cb2:.1f} s; all: " + ", ".join(f"{t:.1f}" for t, _, _ in big_runs[2]) +
+                         f"; containers identical: {same}; the machine's own 2-process speed-up between the runs: " +
+                         ", ".join(f"{m:.2f}" for m in mb)))
             phases = {}
             for j in (1, 2):
                 te, r, le = timed([encode, src, "-o", os.path.join(tmp, f"e{j}.spt"), "--preset", a.big_preset, "-q",
@@ -166,8 +185,8 @@ def main():
 
     cpus = os.cpu_count()
     now = datetime.datetime.utcnow().strftime("%Y-%m-%d %H:%M UTC")
-    cmd = f"/usr/bin/python3 tools/bench/make_bench.py {os.path.relpath(a.build, ROOT)} --size {a.size} --preset {a.preset}" + \
-        ("" if a.skip_big else f" --big {a.big} --big-preset {a.big_preset}")
+    cmd = f"/usr/bin/python3 tools/bench/make_bench.py {os.path.relpath(a.build, ROOT)} --size {a.size} --preset {a.preset} --reps {a.reps}" + \
+        (" --skip-big" if a.skip_big else f" --big {a.big} --big-preset {a.big_preset} --big-reps {a.big_reps}")
     lines = [
         "# `splinetree make`: measured figures",
         "",
