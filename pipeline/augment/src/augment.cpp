@@ -75,7 +75,7 @@ double draw(const PerturbRange& range, const PerturbParams& params, std::uint64_
 namespace {
 
 std::int64_t grid_index(double g) {
-    return static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, std::floor(g))));  // NaN -> -4e18
+    return static_cast<std::int64_t>(std::fmax(-4.0e18, std::fmin(4.0e18, std::floor(g))));  // NaN -> 4e18 (fmin drops the NaN)
 }
 
 double corner_normal(std::uint64_t key, std::int64_t cx, std::int64_t cy) {
