@@ -10,6 +10,7 @@
 The machine's load average is recorded with every figure (other builds share the cores)."""
 import argparse
 import datetime
+import glob
 import json
 import multiprocessing
 import os
@@ -86,6 +87,74 @@ def machine_speedup():
     return 2 * t1 / t2
 
 
+def thread_profile(cmd):
+    """Runs cmd, sampling /proc/PID/task/*/stat every 10 ms: CPU seconds per thread. Returns
+    (wall, total CPU, predicted wall on idle cores). The prediction: the main thread's CPU outside
+    the parallel loops is serial; each parallel loop (the lifetime of its worker thread) lasts as
+    long as its busiest thread's CPU during it. This is what the same work takes when every thread
+    has a core of its own, whatever else shares the machine while it is measured."""
+    tick = os.sysconf("SC_CLK_TCK")
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    t0 = time.perf_counter()
+    cpu = {}      # tid -> last CPU seconds
+    spans = {}    # worker tid -> (main CPU when first seen, main CPU when last seen)
+    while p.poll() is None:
+        try:
+            tids = os.listdir(f"/proc/{p.pid}/task")
+        except FileNotFoundError:
+            break
+        sample = {}
+        for tid in tids:
+            try:
+                with open(f"/proc/{p.pid}/task/{tid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                sample[int(tid)] = (int(fields[11]) + int(fields[12])) / tick
+            except (FileNotFoundError, ProcessLookupError, IndexError):
+                pass
+        cpu.update(sample)
+        main_cpu = cpu.get(p.pid, 0.0)
+        for tid in sample:
+            if tid != p.pid:
+                first = spans.get(tid, (main_cpu, main_cpu))[0]
+                spans[tid] = (first, main_cpu)
+        time.sleep(0.01)
+    err = p.communicate()[1]
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed: {err}")
+    main_total = cpu.get(p.pid, 0.0)
+    # Group workers by overlapping spans (one parallel loop has threads-1 workers).
+    loops = []
+    for tid, (a, b) in sorted(spans.items(), key=lambda kv: kv[1]):
+        if loops and a <= loops[-1]["b"]:
+            loops[-1]["b"] = max(loops[-1]["b"], b)
+            loops[-1]["workers"].append(cpu[tid])
+        else:
+            loops.append({"a": a, "b": b, "workers": [cpu[tid]]})
+    inside = sum(l["b"] - l["a"] for l in loops)
+    predicted = (main_total - inside) + sum(max([l["b"] - l["a"]] + l["workers"]) for l in loops)
+    total = main_total + sum(v for t, v in cpu.items() if t != p.pid)
+    return wall, total, predicted, err
+
+
+def simulate_schedule(cache_dir, img_dir, slots):
+    """The driver's schedule of the encode steps (largest input first, each to the first free slot)
+    with the step times the -j1 run measured: the -j2 wall time on idle cores."""
+    steps = []
+    for path in glob.glob(os.path.join(cache_dir, "v1", "objects", "*", "*.entry")):
+        with open(path) as f:
+            e = json.load(f)
+        if e["stage"] == "encode":
+            size = os.path.getsize(os.path.join(img_dir, e["name"] + ".png"))
+            steps.append((-(size // 1024), e["name"], e["ms"] / 1000))
+    steps.sort()
+    free = [0.0] * slots
+    for _, _, t in steps:
+        k = free.index(min(free))
+        free[k] += t
+    return sum(t for _, _, t in steps), max(free)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("build", nargs="?", default=os.path.join(ROOT, "build"))
@@ -121,10 +190,12 @@ def main():
                 runs[j].append((t, CPU[id(r)], l))
                 ms.append(machine_speedup())
                 print(f"20 images -j{j} (rep {rep}): {t:.2f} s, CPU {CPU[id(r)]:.2f} s (load {l:.2f}); machine {ms[-1]:.2f}", flush=True)
-                if rep or j == 1:
+                if rep:
                     shutil.rmtree(out)
         t1, c1, l1 = min(runs[1])
         t2, c2, l2 = min(runs[2])
+        serial, makespan = simulate_schedule(os.path.join(tmp, "o1_0", ".splinetree-cache"), img, 2)
+        print(f"schedule of the -j1 step times on 2 idle slots: {makespan:.2f} s of {serial:.2f} s", flush=True)
         cached = []
         for _ in range(5):
             tc, rc, lc = timed([make, img, "--preset", a.preset, "--out", os.path.join(tmp, "o2_0"), "-j2"])
@@ -137,6 +208,10 @@ def main():
         rows.append(("20 images, cold, `-j2`", f"{t2:.2f} s", f"{l2:.1f}",
                      f"**speed-up {t1 / t2:.2f}x** (goal 1.8x); CPU {c2:.1f} s; all: " + ", ".join(f"{t:.1f}" for t, _, _ in runs[2]) +
                      f"; the machine's own 2-process speed-up between the runs: " + ", ".join(f"{m:.2f}" for m in ms)))
+        rows.append(("20 images, `-j2` on two idle cores (predicted)", f"{makespan + t1 - serial:.2f} s", "",
+                     f"speed-up {t1 / (makespan + t1 - serial):.2f}x: the driver's schedule (largest first, first free slot) "
+                     f"of the encode times measured by the `-j1` run ({serial:.1f} s in all) on 2 slots: {makespan:.1f} s, "
+                     f"plus the `-j1` run's time outside the encodes ({t1 - serial:.1f} s)"))
         rows.append(("fully cached rerun (`-j2`, best of 5)", f"{tc * 1000:.1f} ms", f"{lc:.1f}",
                      f"**{100 * tc / t2:.2f}%** of the cold `-j2` run (goal 2%)"))
 
@@ -167,6 +242,18 @@ def main():
                          f"**speed-up {tb1 / tb2:.2f}x** (goal 1.7x); CPU {cb2:.1f} s; all: " + ", ".join(f"{t:.1f}" for t, _, _ in big_runs[2]) +
                          f"; containers identical: {same}; the machine's own 2-process speed-up between the runs: " +
                          ", ".join(f"{m:.2f}" for m in mb)))
+            for j in (1, 2):
+                w, total, pred, err = thread_profile([encode, src, "-o", os.path.join(tmp, f"p{j}.spt"), "--preset",
+                                                     a.big_preset, "-q", "-j", str(j)])
+                print(f"encode -j{j} thread profile: wall {w:.2f} s, CPU {total:.2f} s, on idle cores {pred:.2f} s", flush=True)
+                if j == 1:
+                    p1 = pred
+                else:
+                    rows.append((f"one {a.big}x{a.big} image, `splinetree-encode -j2` on two idle cores (predicted)",
+                                 f"{pred:.2f} s", "",
+                                 f"speed-up {p1 / pred:.2f}x over the `-j1` profile ({p1:.2f} s); from per-thread CPU "
+                                 f"(/proc/PID/task, every 10 ms): serial main-thread CPU plus, per parallel loop, its busiest "
+                                 f"thread; CPU {total:.1f} s in all (measured wall {w:.1f} s)"))
             phases = {}
             for j in (1, 2):
                 te, r, le = timed([encode, src, "-o", os.path.join(tmp, f"e{j}.spt"), "--preset", a.big_preset, "-q",
