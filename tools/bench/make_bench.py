@@ -203,15 +203,14 @@ def main():
         tc = min(cached)
         print(f"cached rerun: {tc * 1000:.1f} ms (best of 5; {rc.stderr.strip()})", flush=True)
         note = f"best of {a.reps}, alternating with the other" if a.reps > 1 else ""
-        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", f"CPU {c1:.1f} s; {note}; all: " +
+        rows.append(("20 images, cold, `-j1`", f"{t1:.2f} s", f"{l1:.1f}", f"CPU {c1:.1f} s; " + (note + "; " if note else "") + "all: " +
                      ", ".join(f"{t:.1f}" for t, _, _ in runs[1])))
         rows.append(("20 images, cold, `-j2`", f"{t2:.2f} s", f"{l2:.1f}",
                      f"**speed-up {t1 / t2:.2f}x** (goal 1.8x); CPU {c2:.1f} s; all: " + ", ".join(f"{t:.1f}" for t, _, _ in runs[2]) +
                      f"; the machine's own 2-process speed-up between the runs: " + ", ".join(f"{m:.2f}" for m in ms)))
-        rows.append(("20 images, `-j2` on two idle cores (predicted)", f"{makespan + t1 - serial:.2f} s", "",
-                     f"speed-up {t1 / (makespan + t1 - serial):.2f}x: the driver's schedule (largest first, first free slot) "
-                     f"of the encode times measured by the `-j1` run ({serial:.1f} s in all) on 2 slots: {makespan:.1f} s, "
-                     f"plus the `-j1` run's time outside the encodes ({t1 - serial:.1f} s)"))
+        rows.append(("20 images, `-j2` on two idle cores (predicted)", f"{t1 * makespan / serial:.2f} s", "",
+                     f"speed-up {serial / makespan:.2f}x: the driver's schedule (largest first, first free slot) "
+                     f"of the encode times of the first `-j1` run ({serial:.1f} s in all) on 2 slots takes {makespan:.1f} s"))
         rows.append(("fully cached rerun (`-j2`, best of 5)", f"{tc * 1000:.1f} ms", f"{lc:.1f}",
                      f"**{100 * tc / t2:.2f}%** of the cold `-j2` run (goal 2%)"))
 
