@@ -10,7 +10,7 @@ cd "$here"
 packages=(cmake g++ make pkg-config libopenimageio-dev openimageio-tools libopenexr-dev libopencv-dev
           libdraco-dev nlohmann-json3-dev libcli11-dev libzstd-dev libxxhash-dev libtbb-dev libgtest-dev
           libbenchmark-dev clang libclang-rt-14-dev python3-numpy python3-skimage python3-scipy
-          python3-jsonschema python3-sklearn)
+          python3-jsonschema python3-sklearn python3-pil)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
