@@ -8,6 +8,7 @@
 
 #include "spt/augment.hpp"
 #include "spt/cli.hpp"
+#include "spt/node_list.hpp"
 #include "spt/container.hpp"
 #include "spt/image_io.hpp"
 #include "spt/parallel.hpp"
@@ -16,34 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-// "3,7,10-12" -> {3, 7, 10, 11, 12} (range checks happen per channel in perturb_document).
-std::vector<std::uint32_t> parse_node_list(const std::string& text) {
-    std::vector<std::uint32_t> nodes;
-    std::stringstream stream(text);
-    std::string item;
-    while (std::getline(stream, item, ',')) {
-        const auto dash = item.find('-');
-        try {
-            std::size_t used = 0;
-            const std::string a = item.substr(0, dash);
-            const unsigned long first = std::stoul(a, &used);
-            if (used != a.size()) throw std::invalid_argument(item);
-            unsigned long last = first;
-            if (dash != std::string::npos) {
-                const std::string b = item.substr(dash + 1);
-                last = std::stoul(b, &used);
-                if (used != b.size()) throw std::invalid_argument(item);
-            }
-            if (last < first || last > 0xffffffffull)
-                spt::fail(spt::kExitUsage, "--nodes '" + text + "': '" + item + "' is not an ascending range");
-            for (unsigned long n = first; n <= last; ++n) nodes.push_back(std::uint32_t(n));
-        } catch (const std::logic_error&) {
-            spt::fail(spt::kExitUsage, "--nodes '" + text + "': '" + item + "' is not a node id or range");
-        }
-    }
-    return nodes;
-}
 
 // "MIN,MAX" -> range.
 spt::PerturbRange parse_range(const std::string& text, const std::string& option) {
@@ -134,7 +107,7 @@ int main(int argc, char** argv) {
                                                   : spt::PerturbCentre::Node;
             spt::validate(params);
             const std::vector<std::uint32_t> nodes = nodes_text.empty() ? std::vector<std::uint32_t>{}
-                                                                         : parse_node_list(nodes_text);
+                                                                         : spt::parse_node_list(nodes_text);
             const bool templated = prefix.find("{stem}") != std::string::npos;
             if (inputs.size() > 1 && !templated)
                 spt::fail(spt::kExitUsage, "-o '" + prefix + "': with several inputs the prefix must contain {stem}");

@@ -219,34 +219,4 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
     return it;
 }
 
-std::vector<std::uint32_t> parse_node_list(const std::string& text, std::size_t node_count) {
-    std::vector<std::uint32_t> nodes;
-    std::stringstream stream(text);
-    std::string item;
-    while (std::getline(stream, item, ',')) {
-        const auto dash = item.find('-');
-        unsigned long first = 0, last = 0;
-        try {
-            std::size_t used = 0;
-            const std::string a = item.substr(0, dash);
-            first = std::stoul(a, &used);
-            if (used != a.size() || a.empty() || a[0] == '-' || a[0] == '+') throw std::invalid_argument(a);
-            last = first;
-            if (dash != std::string::npos) {
-                const std::string z = item.substr(dash + 1);
-                last = std::stoul(z, &used);
-                if (used != z.size() || z.empty() || z[0] == '-' || z[0] == '+') throw std::invalid_argument(z);
-            }
-        } catch (const std::logic_error&) {
-            fail(kExitUsage, "node list '" + text + "': '" + item + "' is not a node id or range");
-        }
-        if (last < first || last >= node_count)
-            fail(kExitUsage, "node list '" + text + "': " + item + " is not within 0.." + std::to_string(node_count - 1));
-        for (unsigned long v = first; v <= last; ++v) nodes.push_back(std::uint32_t(v));
-    }
-    std::sort(nodes.begin(), nodes.end());
-    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-    return nodes;
-}
-
 }  // namespace spt

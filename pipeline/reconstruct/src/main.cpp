@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "spt/cli.hpp"
+#include "spt/node_list.hpp"
 #include "spt/component_tree.hpp"
 #include "spt/container.hpp"
 #include "spt/image_io.hpp"
@@ -14,27 +15,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-
-// "3,7,10-12" -> {3, 7, 10, 11, 12}, every id checked against the node count.
-std::vector<std::uint32_t> parse_node_list(const std::string& text, std::size_t node_count) {
-    std::vector<std::uint32_t> nodes;
-    std::stringstream stream(text);
-    std::string item;
-    while (std::getline(stream, item, ',')) {
-        const auto dash = item.find('-');
-        try {
-            const unsigned long first = std::stoul(item.substr(0, dash));
-            const unsigned long last = dash == std::string::npos ? first : std::stoul(item.substr(dash + 1));
-            if (last < first || last >= node_count)
-                spt::fail(spt::kExitUsage, "node list '" + text + "': " + item + " is not within 0.." +
-                                               std::to_string(node_count - 1));
-            for (unsigned long n = first; n <= last; ++n) nodes.push_back(std::uint32_t(n));
-        } catch (const std::logic_error&) {
-            spt::fail(spt::kExitUsage, "node list '" + text + "': '" + item + "' is not a node id or range");
-        }
-    }
-    return nodes;
-}
 
 const spt::Channel& find_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
     if (name.empty()) return doc.channels.front();
@@ -91,7 +71,7 @@ int main(int argc, char** argv) {
             std::vector<std::uint8_t> subset;
             if (!nodes_text.empty()) {
                 subset.assign(selected.tree.size(), 0);
-                for (auto n : parse_node_list(nodes_text, selected.tree.size())) subset[n] = 1;
+                for (auto n : spt::parse_node_list(nodes_text, selected.tree.size())) subset[n] = 1;
             }
             std::vector<std::uint8_t> mask;
             if (mask_node >= 0) {
@@ -136,13 +116,13 @@ int main(int argc, char** argv) {
                 if (!selected.has_splines) spt::fail(spt::kExitData, input + ": overlays need splines");
                 std::vector<std::uint32_t> chosen;
                 if (!highlight.empty()) {
-                    chosen = parse_node_list(highlight, selected.tree.size());
+                    chosen = spt::parse_node_list(highlight, selected.tree.size());
                     spt::highlight_nodes(selected.splines, chosen, w, h, rgb.data());
                 }
                 if (!overlay.empty()) {
                     std::vector<std::uint32_t> all;
                     if (!chosen.empty()) all = chosen;
-                    else if (!subset.empty()) all = parse_node_list(nodes_text, selected.tree.size());
+                    else if (!subset.empty()) all = spt::parse_node_list(nodes_text, selected.tree.size());
                     else for (std::uint32_t n = 1; n < selected.tree.size(); ++n) all.push_back(n);
                     if (overlay == "splines") spt::overlay_splines(selected.splines, all, w, h, rgb.data());
                     else spt::overlay_control_points(selected.splines, all, w, h, rgb.data());

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "spt/document.hpp"
+#include "spt/node_list.hpp"
 #include "spt/render.hpp"
 
 namespace spt {
@@ -139,8 +140,7 @@ int text_width(const std::string& text);
 
 // ---- Node lists ----
 
-// "3,7,10-12" -> {3, 7, 10, 11, 12} (sorted, unique), each checked against node_count (kExitUsage).
-std::vector<std::uint32_t> parse_node_list(const std::string& text, std::size_t node_count);
+// parse_node_list: spt/node_list.hpp (shared with reconstruct and augment).
 
 // ---- locate ----
 
