@@ -50,6 +50,16 @@ camera=/usr/lib/python3/dist-packages/skimage/data/camera.png
   "$bin/render_bench" "$tmp/cam.spt" 10
   echo '```'
   echo
+  echo "## Edit: a 10-operation script on camera, then a render (\`tools/bench/edit_bench.py\`)"
+  echo
+  "$py" "$here/tools/bench/edit_bench.py" "$bin"
+  echo
+  echo "## Icicle plots (\`icicle_bench\`)"
+  echo
+  echo '```'
+  "$bin/icicle_bench" 2>&1 || true
+  echo '```'
+  echo
   echo "## Per-node shape fidelity (camera, paper preset; IoU of each node's rebuilt shape and its CC)"
   echo
   echo '```'
