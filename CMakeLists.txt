@@ -11,6 +11,7 @@ endif()
 option(SPLINETREE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPLINETREE_TESTS "Build the test suite" ON)
 option(SPLINETREE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(SPLINETREE_BENCH "Build the benchmarks in tools/bench" ON)
 
 add_compile_options(-Wall -Wextra -Werror)
 if(SPLINETREE_SANITIZE)

@@ -1,4 +1,7 @@
 foreach(tool splinetree inspect bench fuzz)
+  if(tool STREQUAL "bench" AND NOT SPLINETREE_BENCH)
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
     add_subdirectory(${tool})
   endif()

@@ -36,7 +36,7 @@ case "$mode" in
     ;;
   test)
     build build
-    build build-asan -DSPLINETREE_SANITIZE=ON
+    build build-asan -DSPLINETREE_SANITIZE=ON -DSPLINETREE_BENCH=OFF  # benchmarks are not tests
     status=0
     ctest --test-dir build -j"$jobs" --output-on-failure || status=1
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions=$here/tests/lsan.supp:print_suppressions=0 \
