@@ -6,8 +6,6 @@
 #include <string>
 
 #include "spt/errors.hpp"
-#include "spt/image_io.hpp"
-#include "spt/render.hpp"
 
 namespace spt {
 
@@ -257,22 +255,6 @@ void perturb_document(Document& doc, const PerturbParams& params, std::uint64_t 
         perturb_splines(ch.splines, n, selected, params, seed, int(doc.width), int(doc.height), c);
     }
     if (!found) fail(kExitUsage, "no channel '" + only_channel + "'");
-}
-
-std::vector<std::uint16_t> render_document(const Document& doc, int threads, int* channels_out) {
-    PlaneImage planes;
-    planes.width = doc.width;
-    planes.height = doc.height;
-    planes.bit_depth = doc.bit_depth;
-    planes.color_model = doc.color_model;
-    for (const auto& c : doc.channels) {
-        if (!c.has_splines) fail(kExitData, "channel " + c.name + " has no splines");
-        planes.names.push_back(c.name);
-        RenderOptions options;
-        options.threads = threads;
-        planes.planes.push_back(render_channel(c, int(doc.width), int(doc.height), options));
-    }
-    return planes_to_interleaved(planes, channels_out);
 }
 
 }  // namespace spt

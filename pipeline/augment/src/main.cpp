@@ -8,10 +8,11 @@
 
 #include "spt/augment.hpp"
 #include "spt/cli.hpp"
-#include "spt/node_list.hpp"
 #include "spt/container.hpp"
 #include "spt/image_io.hpp"
+#include "spt/node_list.hpp"
 #include "spt/parallel.hpp"
+#include "spt/render_image.hpp"
 
 namespace {
 
@@ -176,9 +177,9 @@ int main(int argc, char** argv) {
                         }
                     }
                     spt::perturb_document(doc, params, spt::variant_seed(seed, name_hash[i], k + 1), nodes, channel);
-                    int channels = 0;
-                    const auto samples = spt::render_document(doc, render_threads, &channels);
-                    spt::write_image(outputs[item], doc.width, doc.height, channels, doc.bit_depth, samples);
+                    spt::RenderOptions options;
+                    options.threads = render_threads;
+                    spt::write_document_image(outputs[item], doc, spt::render_document(doc, options));
                     written[item] = 1;
                 });
             } catch (...) {

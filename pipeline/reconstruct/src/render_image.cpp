@@ -1,5 +1,7 @@
 #include "spt/render_image.hpp"
 
+#include "spt/errors.hpp"
+
 namespace spt {
 
 PlaneImage render_document(const Document& doc, const RenderOptions& options) {
@@ -10,6 +12,7 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     RenderOptions all = options;
     all.node_subset = {};
     for (const Channel& c : doc.channels) {
+        if (!c.has_splines) fail(kExitData, "channel " + c.name + " has no splines: nothing to render");
         planes.names.push_back(c.name);
         planes.planes.push_back(render_channel(c, int(doc.width), int(doc.height), all));
     }

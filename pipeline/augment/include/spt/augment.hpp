@@ -97,8 +97,4 @@ void perturb_splines(Splines& splines, std::size_t node_count, std::span<const s
 void perturb_document(Document& doc, const PerturbParams& params, std::uint64_t seed,
                       std::span<const std::uint32_t> nodes = {}, const std::string& only_channel = "");
 
-// Renders a document (every channel through render_channel, single-threaded per call) to
-// interleaved samples as `reconstruct` writes them; *channels_out = samples per pixel.
-std::vector<std::uint16_t> render_document(const Document& doc, int threads, int* channels_out);
-
 }  // namespace spt

@@ -10,7 +10,8 @@
 
 namespace spt {
 
-// All channels rendered from their splines (options.node_subset is ignored here).
+// All channels rendered from their splines (options.node_subset is ignored here). Throws
+// spt::Error(kExitData) if a channel has no splines.
 PlaneImage render_document(const Document& doc, const RenderOptions& options = {});
 
 // Writes planes of `doc` as an image: gray / RGB(A) at the document's bit depth, EXR back
