@@ -13,21 +13,6 @@
 
 namespace {
 
-const spt::Channel& pick_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
-    if (doc.channels.empty()) spt::fail(spt::kExitData, file + ": container has no channels");
-    if (name.empty()) return doc.channels.front();
-    for (const auto& c : doc.channels)
-        if (c.name == name) return c;
-    if (!name.empty() && std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }) &&
-        name.size() < 4) {
-        const std::size_t k = std::stoul(name);
-        if (k < doc.channels.size()) return doc.channels[k];
-    }
-    std::string names;
-    for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
-    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
-}
-
 // The document's image as RGB8 (w*h*3): from the splines when every channel has them, else
 // from the lossless pixel maps; the selected nodes of `channel` painted red.
 std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel& channel,
@@ -116,7 +101,7 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             const spt::Document doc = spt::read_container(input);
-            const spt::Channel& channel = pick_channel(doc, channel_name, input);
+            const spt::Channel& channel = spt::pick_channel(doc, channel_name, input);
             spt::IcicleOptions options;
             options.width = width;
             options.height = height;

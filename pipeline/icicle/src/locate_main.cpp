@@ -8,24 +8,6 @@
 #include "spt/container.hpp"
 #include "spt/icicle.hpp"
 
-namespace {
-
-const spt::Channel& pick_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
-    if (doc.channels.empty()) spt::fail(spt::kExitData, file + ": container has no channels");
-    if (name.empty()) return doc.channels.front();
-    for (const auto& c : doc.channels)
-        if (c.name == name) return c;
-    if (std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }) && name.size() < 4) {
-        const std::size_t k = std::stoul(name);
-        if (k < doc.channels.size()) return doc.channels[k];
-    }
-    std::string names;
-    for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
-    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
     std::string input, channel_name, source = "auto";
     std::vector<long> coords;
@@ -47,7 +29,7 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             const spt::Document doc = spt::read_container(input);
-            const spt::Channel& c = pick_channel(doc, channel_name, input);
+            const spt::Channel& c = spt::pick_channel(doc, channel_name, input);
             const bool has_map = c.pixel_node.size() == std::size_t(doc.width) * doc.height && !c.pixel_node.empty();
             if (source == "auto") source = has_map ? "tree" : "splines";
             if (source == "tree" && !has_map)

@@ -142,6 +142,9 @@ int text_width(const std::string& text);
 
 // parse_node_list: spt/node_list.hpp (shared with reconstruct and augment).
 
+// --channel NAME|INDEX (empty = the first). Errors: 65 no channels, 64 unknown name (naming `file`).
+const Channel& pick_channel(const Document& doc, const std::string& name, const std::string& file);
+
 // ---- locate ----
 
 // Chain of nodes containing pixel (x, y), deepest first, ending at the root.
