@@ -5,5 +5,5 @@ target_link_libraries(spt_document INTERFACE nlohmann_json::nlohmann_json)
 # spt_format (container reader/writer, control-point coders) is defined below.
 
 add_library(spt_format STATIC src/container.cpp src/cp_codec.cpp)
-target_link_libraries(spt_format PUBLIC spt_document PRIVATE zstd::libzstd_shared PkgConfig::XXHASH draco::draco)
+target_link_libraries(spt_format PUBLIC spt_document PRIVATE zstd::libzstd_shared PkgConfig::XXHASH draco::draco Threads::Threads)
 set_target_properties(spt_format PROPERTIES POSITION_INDEPENDENT_CODE ON)

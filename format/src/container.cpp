@@ -385,7 +385,7 @@ ContainerInfo list_chunks(std::span<const std::uint8_t> bytes, const std::string
 
 // ---------------------------------------------------------------- serialize
 
-std::vector<std::uint8_t> serialize(const Document& doc) {
+std::vector<std::uint8_t> serialize(const Document& doc, int threads) {
     Reader check;  // only used for its error prefix
     check.ctx = "serialize: META";
     check_document_header(doc, check);
@@ -470,7 +470,7 @@ std::vector<std::uint8_t> serialize(const Document& doc) {
                         if (!(std::fabs(v) <= kCpMaxAbs)) check.bad("control point " + std::to_string(i) + " is outside the quantization range");
                         q[3 * i + c] = static_cast<std::int32_t>(v);
                     }
-                const CpEncoded enc = encode_cp_best(q);
+                const CpEncoded enc = encode_cp_best(q, threads);
                 w.put(static_cast<std::uint8_t>(enc.coder));
                 w.put(static_cast<std::uint64_t>(enc.bytes.size()));
                 w.put_bytes(enc.bytes);
@@ -791,6 +791,8 @@ Document read_container(const std::string& path) {
     return deserialize(read_file_bytes(path), path == "-" ? "<stdin>" : path);
 }
 
-void write_container(const Document& doc, const std::string& path) { write_file_atomic(path, serialize(doc)); }
+void write_container(const Document& doc, const std::string& path, int threads) {
+    write_file_atomic(path, serialize(doc, threads));
+}
 
 }  // namespace spt

@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <memory>
+#include <thread>
 
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
@@ -20,6 +22,8 @@ namespace spt {
 namespace {
 
 constexpr int kCpZstdLevel = 9;
+// Below this many values (x, y, r each count) a second thread costs more than it saves.
+constexpr std::size_t kCpParallelMinValues = 3 * 4096;
 
 [[noreturn]] void bad(const std::string& what) { fail(kExitData, what); }
 
@@ -206,13 +210,34 @@ std::vector<std::int32_t> decode_cp_draco(std::span<const std::uint8_t> bytes, s
     return xyr;
 }
 
-CpEncoded encode_cp_best(std::span<const std::int32_t> xyr) {
-    CpEncoded best{CpCoder::DeltaZstd, encode_cp_delta_zstd(xyr)};
-    auto consider = [&](CpCoder coder, std::vector<std::uint8_t> bytes) {
-        if (!bytes.empty() && bytes.size() < best.bytes.size()) best = {coder, std::move(bytes)};
+CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads) {
+    // The two candidates are independent: code them at once on two threads when there is enough
+    // work to pay for a thread. The choice depends only on the sizes, never on the timing.
+    std::vector<std::uint8_t> draco;
+    std::exception_ptr draco_error;
+    auto code_draco = [&] {
+        try {
+            draco = encode_cp_draco_int(xyr);
+        } catch (...) {
+            draco_error = std::current_exception();
+        }
     };
-    consider(CpCoder::DracoInt, encode_cp_draco_int(xyr));
-    consider(CpCoder::DracoQuantized, encode_cp_draco_quantized(xyr));
+    CpEncoded best{CpCoder::DeltaZstd, {}};
+    if (threads != 1 && xyr.size() >= kCpParallelMinValues) {
+        std::thread worker(code_draco);
+        try {
+            best.bytes = encode_cp_delta_zstd(xyr);
+        } catch (...) {
+            worker.join();
+            throw;
+        }
+        worker.join();
+    } else {
+        best.bytes = encode_cp_delta_zstd(xyr);
+        code_draco();
+    }
+    if (draco_error) std::rethrow_exception(draco_error);
+    if (!draco.empty() && draco.size() < best.bytes.size()) best = {CpCoder::DracoInt, std::move(draco)};
     return best;
 }
 

@@ -57,6 +57,9 @@ void check_all_coders(const std::vector<std::int32_t>& v, const char* label) {
     }
     const CpEncoded best = encode_cp_best(v);
     EXPECT_EQ(decode_cp(best.coder, best.bytes, n), v);
+    const CpEncoded serial = encode_cp_best(v, 1);  // candidates on one thread: the same choice and bytes
+    EXPECT_EQ(serial.coder, best.coder);
+    EXPECT_EQ(serial.bytes, best.bytes);
     EXPECT_LE(best.bytes.size(), dz.size());
     if (!di.empty()) {
         EXPECT_LE(best.bytes.size(), di.size());

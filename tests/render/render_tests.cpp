@@ -90,6 +90,33 @@ TEST(SampleSpline, SpacingAndEndpoints) {
     }
 }
 
+TEST(SampleSpline, DiscSamplesFollowTheLocalRadius) {
+    // A branch tapering from r = 40 to r = 0: the disc sampler's gaps stay within the local bound
+    // max(spacing, sqrt(8 kScallopDepth (min r + 0.5))), and the thick end needs far fewer samples
+    // than the uniform sampler.
+    for (int d = 1; d <= 3; ++d) {
+        const int n = d + 3;
+        std::vector<float> x, y, r;
+        for (int i = 0; i < n; ++i) {
+            x.push_back(30.f * static_cast<float>(i));
+            y.push_back(i % 2 == 0 ? 0.f : 6.f);
+            r.push_back(40.f * static_cast<float>(n - 1 - i) / static_cast<float>(n - 1));
+        }
+        std::vector<SplinePoint> discs, uniform;
+        sample_spline_discs(d, x.data(), y.data(), r.data(), n, 0.5, discs);
+        sample_spline(d, x.data(), y.data(), r.data(), n, 0.5, uniform);
+        ASSERT_GE(discs.size(), 2u);
+        EXPECT_DOUBLE_EQ(discs.front().x, uniform.front().x);
+        EXPECT_DOUBLE_EQ(discs.back().r, uniform.back().r);
+        for (std::size_t i = 1; i < discs.size(); ++i) {
+            const double R = std::max(0.0, std::min(discs[i].r, discs[i - 1].r) + 0.5);
+            const double bound = std::max(0.5, std::sqrt(8.0 * kScallopDepth * R));
+            ASSERT_LE(std::hypot(discs[i].x - discs[i - 1].x, discs[i].y - discs[i - 1].y), bound + 1e-12);
+        }
+        EXPECT_LT(discs.size() * 3, uniform.size()) << "degree " << d;
+    }
+}
+
 TEST(SampleSpline, DegreeZeroIsItsControlPoints) {
     const float x[] = {1, 5, 9}, y[] = {2, 2, 3}, r[] = {1, 2, 3};
     std::vector<SplinePoint> s;

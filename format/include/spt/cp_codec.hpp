@@ -37,12 +37,15 @@ std::vector<std::uint8_t> encode_cp_draco_quantized(std::span<const std::int32_t
 // Decodes either Draco form (the stream says which attribute type it holds).
 std::vector<std::int32_t> decode_cp_draco(std::span<const std::uint8_t> bytes, std::size_t count);
 
-// Encode with every coder and keep the smallest (ties: lowest CpCoder value). Deterministic.
+// Encode with delta + zstd and with Draco (INT32 form) and keep the smaller (ties: delta + zstd).
+// Deterministic. The quantized Draco form is never smaller than the INT32 one on our data (about
+// 20 bytes larger per container) and takes twice as long, so only the decoder and the tests use
+// it. threads == 1 codes the candidates one after the other, otherwise at once on two threads.
 struct CpEncoded {
     CpCoder coder = CpCoder::DeltaZstd;
     std::vector<std::uint8_t> bytes;
 };
-CpEncoded encode_cp_best(std::span<const std::int32_t> xyr);
+CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads = 0);
 std::vector<std::int32_t> decode_cp(CpCoder coder, std::span<const std::uint8_t> bytes, std::size_t count);
 
 // {"draco": "1.5.5", "zstd": "1.5.4", "xxhash": "0.8.1", "format": "1.0"} for META provenance.

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
             const double edit_ms = ms_since(start);
 
             start = Clock::now();
-            if (!output.empty()) spt::write_container(doc, output);
+            if (!output.empty()) spt::write_container(doc, output, common.threads);
             const double write_ms = ms_since(start);
 
             start = Clock::now();

@@ -1,4 +1,5 @@
 // splinetree-encode IMAGE -o OUT.spt: the whole one-time encode in one process.
+#include <chrono>
 #include <iostream>
 
 #include "spt/cli.hpp"
@@ -34,10 +35,13 @@ int main(int argc, char** argv) {
         [&](const spt::CommonOptions& common) {
             spt::EncodeTimings t;
             const spt::Document doc = spt::encode_image(input, params, common.threads, &t);
-            spt::write_container(doc, output);
+            const auto write_start = std::chrono::steady_clock::now();
+            spt::write_container(doc, output, common.threads);
+            const double write_ms =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - write_start).count();
             if (timing)
                 std::cerr << nlohmann::json{{"read", t.read_ms}, {"tree", t.tree_ms}, {"skeletonize", t.skeletonize_ms},
-                                            {"fit", t.fit_ms}, {"pack", t.pack_ms}}.dump()
+                                            {"fit", t.fit_ms}, {"pack", t.pack_ms}, {"write", write_ms}}.dump()
                           << "\n";
             if (!common.quiet) {
                 std::cerr << "splinetree-encode: " << input << ":";

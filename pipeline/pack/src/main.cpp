@@ -13,9 +13,9 @@ int main(int argc, char** argv) {
             app.add_option("-o,--output", output, "Archival container ('-' = stdout)")->required();
             spt::add_pack_options(app, params, true);
         },
-        [&](const spt::CommonOptions&) {
+        [&](const spt::CommonOptions& common) {
             spt::Document doc = spt::read_container(input);
             spt::pack_document(doc, params);
-            spt::write_container(doc, output);
+            spt::write_container(doc, output, common.threads);
         });
 }

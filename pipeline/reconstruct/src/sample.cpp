@@ -79,18 +79,38 @@ struct SpanPolys {
     }
 };
 
-struct Sampler {
-    const SpanPolys& poly;
-    double spacing;
-    std::vector<SplinePoint>& out;
-    std::size_t budget;
+// Largest allowed (x, y) gap between consecutive samples. With depth == 0 it is max_px; with
+// depth > 0 it grows with the local disc radius R = r + 0.5 as sqrt(8 depth R): discs d apart
+// leave scallops of depth ~ d^2 / (8 R) in the union's edge, so thick parts of a branch need
+// far fewer discs than thin ones (and a branch tapering to a point keeps its thick end cheap).
+struct Spacing {
+    double max_px;
+    double depth;
+    double at(double r) const {
+        if (!(depth > 0.0)) return max_px;
+        const double s = std::sqrt(8.0 * depth * std::max(0.0, r + 0.5));
+        return s > max_px ? s : max_px;  // also max_px for a non-finite r
+    }
+    double gap2(const SplinePoint& a, const SplinePoint& b) const {
+        const double s = at(std::min(a.r, b.r));
+        return s * s;
+    }
+};
 
-    // Emits the samples strictly after `a` up to and including `b` (t in (ta, tb]).
+// Emits the samples strictly after `a` up to and including `b` (t in (ta, tb]), bisecting
+// while two consecutive samples are farther apart than the spacing allows.
+template <class Eval>
+struct Refiner {
+    const Eval& eval;
+    const Spacing& spacing;
+    std::vector<SplinePoint>& out;
+    std::size_t budget = kMaxSamplesPerSpline - 1;
+
     void refine(double ta, const SplinePoint& a, double tb, const SplinePoint& b, int depth) {
         if (budget == 0) return;
-        if (depth < 40 && dist2_xy(a, b) > spacing * spacing) {
+        if (depth < 40 && dist2_xy(a, b) > spacing.gap2(a, b)) {
             const double tm = 0.5 * (ta + tb);
-            const SplinePoint m = poly.eval(tm);
+            const SplinePoint m = eval(tm);
             refine(ta, a, tm, m, depth + 1);
             refine(tm, m, tb, b, depth + 1);
             return;
@@ -100,71 +120,60 @@ struct Sampler {
     }
 };
 
+// Walks a curve of arc length `length` from `first` (t = 0) to `last` (t = 1): the next target
+// lies 0.9 * spacing(local r) further on (at most `cap`), and t_of(arc length) maps it to the
+// parameter. The last step ends exactly at `last`.
+template <class Eval, class TOf>
+void walk(const Eval& eval, TOf&& t_of, double length, double cap, const SplinePoint& first,
+          const SplinePoint& last, const Spacing& spacing, std::vector<SplinePoint>& out) {
+    Refiner<Eval> refiner{eval, spacing, out};
+    out.push_back(first);
+    SplinePoint prev = first;
+    double tprev = 0.0, pos = 0.0;
+    const bool finite = std::isfinite(length) && length > 0.0;
+    for (std::size_t i = 0; finite && i + 1 < kMaxSamplesPerSpline; ++i) {
+        const double step = std::min(cap, 0.9 * spacing.at(prev.r));
+        if (!(step > 0.0) || pos + step >= length) break;
+        pos += step;
+        const double t = std::clamp(t_of(pos), tprev, 1.0);
+        const SplinePoint p = eval(t);
+        refiner.refine(tprev, prev, t, p, 0);
+        prev = p;
+        tprev = t;
+    }
+    refiner.refine(tprev, prev, 1.0, last, 0);
+}
+
 void check_spline(int degree, int n) {
     if (degree < 0 || degree > kMaxSplineDegree || n <= degree)
         fail(kExitData, "spline of degree " + std::to_string(degree) + " with " + std::to_string(n) +
                             " control points (need degree 0..3 and more points than the degree)");
 }
 
-// Degree 1 with two control points is a straight segment with a linear radius: uniform
-// parameter steps are uniform arc-length steps, so no arc-length table is needed. Same
-// sample count rule as the general path (length / (0.9 spacing), at least 4), same end
-// points (evaluate_spline at 0 and 1), and the same bisection guard on the spacing.
-void sample_segment(const float* cx, const float* cy, const float* cr, double max_spacing_px,
+// Degree 1 with two control points is a straight segment with a linear radius: arc length is
+// proportional to t, and a linear radius has no bulge between samples, so no step cap.
+void sample_segment(const float* cx, const float* cy, const float* cr, const Spacing& spacing,
                     std::vector<SplinePoint>& out) {
     const SplinePoint a = evaluate_spline(1, cx, cy, cr, 2, 0.0);
     const SplinePoint b = evaluate_spline(1, cx, cy, cr, 2, 1.0);
     const double dx = b.x - a.x, dy = b.y - a.y, dr = b.r - a.r;
-    double steps = std::ceil(std::sqrt(dx * dx + dy * dy) / (0.9 * max_spacing_px));
-    if (!std::isfinite(steps) || steps < 4.0) steps = 4.0;
-    steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
-    const auto m = static_cast<std::size_t>(steps);
-    const double inv = 1.0 / static_cast<double>(m);
-    const double s2 = max_spacing_px * max_spacing_px;
-    std::size_t budget = kMaxSamplesPerSpline - 1;
+    const double length = std::sqrt(dx * dx + dy * dy);
     auto at = [&](double t) { return SplinePoint{a.x + t * dx, a.y + t * dy, a.r + t * dr}; };
-    // Emits the samples strictly after ta up to and including tb (bisecting if too far apart).
-    auto refine = [&](auto& self, double ta, const SplinePoint& pa, double tb, const SplinePoint& pb, int depth) -> void {
-        if (budget == 0) return;
-        if (depth < 40 && dist2_xy(pa, pb) > s2) {
-            const double tm = 0.5 * (ta + tb);
-            const SplinePoint pm = at(tm);
-            self(self, ta, pa, tm, pm, depth + 1);
-            self(self, tm, pm, tb, pb, depth + 1);
-            return;
-        }
-        out.push_back(pb);
-        --budget;
-    };
-    out.push_back(a);
-    SplinePoint prev = a;
-    double tprev = 0.0;
-    for (std::size_t i = 1; i <= m; ++i) {
-        const double t = i == m ? 1.0 : static_cast<double>(i) * inv;
-        const SplinePoint p = i == m ? b : at(t);
-        refine(refine, tprev, prev, t, p, 0);
-        prev = p;
-        tprev = t;
-    }
+    walk(at, [&](double pos) { return pos / length; }, length, length, a, b, spacing, out);
 }
 
-}  // namespace
-
-void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
-                   double max_spacing_px, std::vector<SplinePoint>& out) {
-    check_spline(degree, n);
-    if (!(max_spacing_px > 0.0)) max_spacing_px = kDefaultSampleSpacing;
+void sample_curve(int degree, const float* cx, const float* cy, const float* cr, int n, const Spacing& spacing,
+                  std::vector<SplinePoint>& out) {
     if (degree == 0) {
         const int count = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(n), kMaxSamplesPerSpline));
         for (int i = 0; i < count; ++i) out.push_back({cx[i], cy[i], cr[i]});
         return;
     }
     if (degree == 1 && n == 2) {
-        sample_segment(cx, cy, cr, max_spacing_px, out);
+        sample_segment(cx, cy, cr, spacing, out);
         return;
     }
-    // Arc-length parameterization from a coarse polyline (8 points per knot span), so the
-    // samples come out ~0.9 * spacing apart; bisection then enforces the bound exactly.
+    // Arc-length parameterization from a coarse polyline (8 points per knot span).
     // Per-thread scratch (no allocation per spline); contents never outlive this call.
     thread_local SpanPolys poly;
     thread_local std::vector<double> ct, cl;
@@ -183,34 +192,35 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
         q = p;
     }
     const double length = cl[coarse - 1];
-    double steps = std::ceil(length / (0.9 * max_spacing_px));
-    if (!std::isfinite(steps) || steps < 1.0) steps = 1.0;
+    int seg = 0;
+    auto t_of = [&](double target) {  // targets only increase
+        while (seg + 2 < coarse && cl[seg + 1] < target) ++seg;
+        const double span = cl[seg + 1] - cl[seg];
+        const double f = span > 0.0 ? std::clamp((target - cl[seg]) / span, 0.0, 1.0) : 0.0;
+        const double t = ct[seg] + f * (ct[seg + 1] - ct[seg]);
+        return std::isfinite(t) ? t : 1.0;
+    };
+    // End points exactly as evaluate_spline gives them; interior from the span polynomials.
     // At least 4 samples per knot span: with wide spacing (thick branches) a radius bulge
     // inside a short span would otherwise fall between two samples.
-    steps = std::max(steps, 4.0 * (n - degree));
-    steps = std::min(steps, static_cast<double>(kMaxSamplesPerSpline - 1));
-    const auto m = static_cast<std::size_t>(steps);
-    Sampler s{poly, max_spacing_px, out, kMaxSamplesPerSpline - 1};
-    SplinePoint prev = first;
-    out.push_back(prev);
-    double tprev = 0.0;
-    int seg = 0;
-    for (std::size_t i = 1; i <= m; ++i) {
-        double t = 1.0;
-        if (i < m) {
-            const double target = length * static_cast<double>(i) / static_cast<double>(m);
-            while (seg + 2 < coarse && cl[seg + 1] < target) ++seg;
-            const double span = cl[seg + 1] - cl[seg];
-            const double f = span > 0.0 ? std::clamp((target - cl[seg]) / span, 0.0, 1.0) : 0.0;
-            t = std::clamp(ct[seg] + f * (ct[seg + 1] - ct[seg]), tprev, 1.0);
-            if (!std::isfinite(t)) t = static_cast<double>(i) / static_cast<double>(m);
-        }
-        // End points exactly as evaluate_spline gives them; interior from the span polynomials.
-        const SplinePoint p = i == m ? evaluate_spline(degree, cx, cy, cr, n, 1.0) : poly.eval(t);
-        s.refine(tprev, prev, t, p, 0);
-        prev = p;
-        tprev = t;
-    }
+    auto eval = [&](double t) { return poly.eval(t); };
+    walk(eval, t_of, length, length / (4.0 * (n - degree)), first, q, spacing, out);
+}
+
+}  // namespace
+
+void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
+                   double max_spacing_px, std::vector<SplinePoint>& out) {
+    check_spline(degree, n);
+    if (!(max_spacing_px > 0.0)) max_spacing_px = kDefaultSampleSpacing;
+    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, 0.0}, out);
+}
+
+void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
+                         double max_spacing_px, std::vector<SplinePoint>& out) {
+    check_spline(degree, n);
+    if (!(max_spacing_px > 0.0)) max_spacing_px = kDefaultSampleSpacing;
+    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, kScallopDepth}, out);
 }
 
 namespace {
@@ -231,26 +241,14 @@ void check_node(const Splines& sp, std::uint32_t node) {
 
 }  // namespace
 
-double spline_sample_spacing(const float* cr, int n, double max_spacing_px) {
-    // r(t) is a convex combination of the control radii, so min over them bounds the disc
-    // radius R = r + 0.5 from below. Discs of radius R whose centres are d apart leave scallops
-    // of depth ~ d^2 / (8 R) in the union's edge: d = sqrt(8 * kScallopDepth * R) keeps them
-    // within kScallopDepth px, with far fewer discs along thick branches.
-    double min_r = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) min_r = std::min(min_r, static_cast<double>(cr[i]));
-    if (!std::isfinite(min_r)) return max_spacing_px;
-    const double radius = std::max(0.0, min_r + 0.5);
-    return std::max(max_spacing_px, std::sqrt(8.0 * kScallopDepth * radius));
-}
-
 void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out) {
     check_node(sp, node);
     for (std::uint32_t s = sp.node_spline_offset[node]; s < sp.node_spline_offset[node + 1]; ++s) {
         const std::uint32_t c0 = sp.spline_cp_offset[s];
         const int n = static_cast<int>(sp.spline_cp_offset[s + 1] - c0);
-        sample_spline(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
-                      spline_sample_spacing(sp.r.data() + c0, n, max_spacing_px), out);
+        sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
+                            max_spacing_px, out);
     }
 }
 
@@ -288,8 +286,8 @@ void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, c
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
         if (spline_misses(sp, c0, c1, clip)) continue;
         const int n = static_cast<int>(c1 - c0);
-        sample_spline(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
-                      spline_sample_spacing(sp.r.data() + c0, n, max_spacing_px), out);
+        sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
+                            max_spacing_px, out);
     }
 }
 

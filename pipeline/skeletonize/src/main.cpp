@@ -16,6 +16,6 @@ int main(int argc, char** argv) {
         [&](const spt::CommonOptions& common) {
             spt::Document doc = spt::read_container(input);
             spt::skeletonize_document(doc, params, common.threads);
-            spt::write_container(doc, output);
+            spt::write_container(doc, output, common.threads);
         });
 }

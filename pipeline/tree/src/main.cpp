@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
             const spt::Document doc =
                 spt::build_tree_document(image, tree.params, std::filesystem::path(input).filename().string(),
                                          spt::file_content_hash(input), common.threads);
-            spt::write_container(doc, output);
+            spt::write_container(doc, output, common.threads);
             if (!common.quiet) {
                 std::cerr << "splinetree-tree: " << input << ": " << image.width << "x" << image.height << ",";
                 for (const auto& c : doc.channels) std::cerr << " " << c.name << " " << c.tree.size() << " nodes";

@@ -36,13 +36,15 @@ PixelRect unite(const PixelRect& a, const PixelRect& b);  // smallest rect holdi
 void sample_spline(int degree, const float* cx, const float* cy, const float* cr, int n,
                    double max_spacing_px, std::vector<SplinePoint>& out);
 
-// Sample spacing used for a spline with control radii cr[0..n): max_spacing_px along thin
-// parts, growing as sqrt(radius) along thick ones so that the scallops between consecutive
-// discs stay within kScallopDepth px of the swept shape.
+// Samples for the union of discs: like sample_spline, but the allowed gap grows with the local
+// disc radius R = r + 0.5 as sqrt(8 kScallopDepth R) (never below max_spacing_px), so that the
+// scallops between consecutive discs stay within kScallopDepth px of the swept shape while
+// thick parts of a branch need far fewer discs.
 inline constexpr double kScallopDepth = 0.125;
-double spline_sample_spacing(const float* cr, int n, double max_spacing_px);
+void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
+                         double max_spacing_px, std::vector<SplinePoint>& out);
 
-// All samples of node `node` (its splines in order, each at spline_sample_spacing), appended to `out`.
+// All samples of node `node` (its splines in order, by sample_spline_discs), appended to `out`.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out);
 // Same, but only the splines whose conservative bbox (control points +- max r + 0.5) can
