@@ -2,23 +2,15 @@
 import json
 import os
 import subprocess
-import tempfile
+import sys
 import unittest
 
 import numpy as np
-from skimage import data, io, measure
+from skimage import data, io
 
-BIN = os.environ.get("SPLINETREE_BIN", "build/bin")
-DATA = "/usr/lib/python3/dist-packages/skimage/data"
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def st(*args, check=True, stdin=None):
-    """Runs `splinetree ARGS` and returns the CompletedProcess."""
-    result = subprocess.run([os.path.join(BIN, "splinetree"), *map(str, args)], capture_output=True, input=stdin)
-    if check and result.returncode != 0:
-        raise AssertionError(f"splinetree {' '.join(map(str, args))} failed ({result.returncode}): {result.stderr.decode()}")
-    return result
+sys.path.insert(0, os.path.join(HERE, "..", "common"))
+from sptest import BIN, DATA, Workdir, st  # noqa: E402,F401
 
 
 def ycbcr(rgb, max_value):
@@ -29,18 +21,6 @@ def ycbcr(rgb, max_value):
               half - 0.168736 * r - 0.331264 * g + 0.5 * b,
               half + 0.5 * r - 0.418688 * g - 0.081312 * b]
     return [np.clip(np.floor(p + 0.5), 0, max_value).astype(np.int64) for p in planes]
-
-
-class Workdir(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory()
-        self.dir = self.tmp.name
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, name):
-        return os.path.join(self.dir, name)
 
 
 class LosslessRoundTrip(Workdir):

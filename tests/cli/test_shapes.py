@@ -2,7 +2,6 @@
 independently with scikit-image (connected components of the threshold set)."""
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import unittest
@@ -10,10 +9,9 @@ import unittest
 import numpy as np
 from skimage import io, measure
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from test_cli import st  # noqa: E402
-
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "common"))
+from sptest import st  # noqa: E402
 
 
 def disc(size=96, r=30):

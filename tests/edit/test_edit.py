@@ -3,19 +3,17 @@ against independent computations, the script reader's errors, the schema, determ
 import glob
 import json
 import os
-import subprocess
 import sys
-import tempfile
 import unittest
 
 import jsonschema
 import numpy as np
-from skimage import io, measure
+from skimage import io
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "..", "..")
-sys.path.insert(0, os.path.join(HERE, "..", "cli"))
-from test_cli import st  # noqa: E402
+sys.path.insert(0, os.path.join(HERE, "..", "common"))
+from sptest import Workdir, st  # noqa: E402
 
 SCHEMA = json.load(open(os.path.join(ROOT, "schemas", "edit.schema.json")))
 
@@ -45,16 +43,10 @@ def script(*operations, name="test"):
     return {"splinetree_edit": 1, "name": name, "operations": list(operations)}
 
 
-class EditCase(unittest.TestCase):
+class EditCase(Workdir):
     def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory()
+        super().setUp()
         self.n = 0
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, name):
-        return os.path.join(self.tmp.name, name)
 
     def encode(self, img, name="in"):
         src = self.path(name + ".png")

@@ -6,9 +6,8 @@ Set SPLINETREE_UPDATE_GOLDEN=1 to rewrite tests/icicle/golden/figure2.svg."""
 import base64
 import json
 import os
-import re
 import subprocess
-import tempfile
+import sys
 import unittest
 import xml.etree.ElementTree as ET
 
@@ -16,10 +15,10 @@ import numpy as np
 from scipy import ndimage
 from skimage import io
 
-BIN = os.environ.get("SPLINETREE_BIN", "build/bin")
-DATA = "/usr/lib/python3/dist-packages/skimage/data"
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(HERE, "..", "common"))
+from sptest import BIN, DATA, ROOT, Workdir, tool  # noqa: E402
+
 FIGURE2 = os.path.join(ROOT, "examples", "figure2.png")
 GOLDEN = os.path.join(HERE, "golden", "figure2.svg")
 SVG = "{http://www.w3.org/2000/svg}"
@@ -28,26 +27,6 @@ SVG = "{http://www.w3.org/2000/svg}"
 def read(path, mode="r"):
     with open(path, mode) as f:
         return f.read()
-
-
-def tool(name, *args, check=True):
-    result = subprocess.run([os.path.join(BIN, "splinetree-" + name), *map(str, args)], capture_output=True)
-    if check and result.returncode != 0:
-        raise AssertionError(f"splinetree-{name} {' '.join(map(str, args))} failed ({result.returncode}): "
-                             f"{result.stderr.decode()}")
-    return result
-
-
-class Workdir(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory()
-        self.dir = self.tmp.name
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, name):
-        return os.path.join(self.dir, name)
 
 
 def svg_nodes(path):

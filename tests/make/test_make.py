@@ -9,17 +9,17 @@ import os
 import shutil
 import signal
 import subprocess
-import tempfile
+import sys
 import time
 import unittest
 
 import numpy as np
 from skimage import io, metrics, transform
 
-BIN = os.environ.get("SPLINETREE_BIN", "build/bin")
-DATA = "/usr/lib/python3/dist-packages/skimage/data"
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(HERE, "..", "common"))
+import sptest  # noqa: E402
+from sptest import BIN, DATA, ROOT  # noqa: E402
 MAKE = os.path.join(BIN, "splinetree-make")
 NAMES = ["camera", "coins", "astronaut", "horse", "moon", "coffee"]
 
@@ -76,17 +76,7 @@ def assert_same_outputs(test, a, b, ignore=("report.json", "report.html")):
         test.assertTrue(filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False), f"{f} differs")
 
 
-class Workdir(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory()
-        self.dir = self.tmp.name
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, *parts):
-        return os.path.join(self.dir, *parts)
-
+class Workdir(sptest.Workdir):
     def manifest(self, doc, name="pipeline.json"):
         p = self.path(name)
         with open(p, "w") as f:
@@ -225,7 +215,7 @@ class Shards(Workdir):
         self.assertTrue(ra and rb)
         self.assertEqual(set(ra) & set(rb), set())
         self.assertEqual(len(ra) + len(rb), 4)
-        whole = make(self.manifest(dict(doc, output="whole", cache="own-cache"), "whole.json"), "-j2")
+        make(self.manifest(dict(doc, output="whole", cache="own-cache"), "whole.json"), "-j2")
         assert_same_outputs(self, self.path("sharded"), self.path("whole"))
         # The unsharded run over the shared cache finds everything done.
         after = make(m, "-j2")
