@@ -12,6 +12,7 @@
 #include "spt/errors.hpp"
 #include "spt/icicle.hpp"
 #include "spt/image_io.hpp"
+#include "random_tree.hpp"
 
 #ifndef SKIMAGE_DATA
 #define SKIMAGE_DATA "/usr/lib/python3/dist-packages/skimage/data"
@@ -305,21 +306,8 @@ TEST(Icicle, NarrowSiblingsMergeNeverDrop) {
 
 TEST(Icicle, FiftyThousandNodes) {
     // A random tree of 50,000 nodes (structure only; the timing is tools/bench/icicle_bench).
-    Channel c;
-    c.name = "gray";
-    const std::uint32_t n = 50000;
-    std::mt19937 rng(7);
-    c.tree.parent.assign(n, 0);
-    c.tree.level.assign(n, 0);
-    c.tree.area.assign(n, 1);
-    c.tree.perimeter.assign(n, 4);
-    for (std::uint32_t v = 1; v < n; ++v) {
-        c.tree.parent[v] = std::uniform_int_distribution<std::uint32_t>(v > 200 ? v - 200 : 0, v - 1)(rng);
-        c.tree.level[v] = std::uint16_t(c.tree.level[c.tree.parent[v]] + 1 + rng() % 3);  // 16-bit scale
-    }
-    for (std::uint32_t v = n; v-- > 1;) c.tree.area[c.tree.parent[v]] += c.tree.area[v];
-    for (std::uint32_t v = 1; v < n; ++v) ASSERT_GT(c.tree.level[v], c.tree.level[c.tree.parent[v]]);
-    build_children(c.tree);
+    const Channel c = test::random_tree(50000);
+    for (std::uint32_t v = 1; v < c.tree.size(); ++v) ASSERT_GT(c.tree.level[v], c.tree.level[c.tree.parent[v]]);
     IcicleOptions o;
     o.bit_depth = 16;
     const IcicleScene s = build_icicle_scene(c, o);

@@ -6,12 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
-#include <random>
 
 #include "spt/component_tree.hpp"
 #include "spt/container.hpp"
 #include "spt/icicle.hpp"
 #include "spt/image_io.hpp"
+#include "random_tree.hpp"  // tests/icicle
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -26,23 +26,6 @@ spt::Channel from_image(const std::string& path) {
     spt::Channel c;
     c.name = "gray";
     c.tree = std::move(t.nodes);
-    return c;
-}
-
-spt::Channel random_tree(std::uint32_t n) {
-    spt::Channel c;
-    c.name = "gray";
-    std::mt19937 rng(7);
-    c.tree.parent.assign(n, 0);
-    c.tree.level.assign(n, 0);
-    c.tree.area.assign(n, 1);
-    c.tree.perimeter.assign(n, 4);
-    for (std::uint32_t v = 1; v < n; ++v) {
-        c.tree.parent[v] = std::uniform_int_distribution<std::uint32_t>(v > 200 ? v - 200 : 0, v - 1)(rng);
-        c.tree.level[v] = std::uint16_t(c.tree.level[c.tree.parent[v]] + 1 + rng() % 3);
-    }
-    for (std::uint32_t v = n; v-- > 1;) c.tree.area[c.tree.parent[v]] += c.tree.area[v];
-    spt::build_children(c.tree);
     return c;
 }
 
@@ -92,7 +75,7 @@ int main(int argc, char** argv) {
         } else {
             run(input + " (4-connected max-tree, all nodes)", from_image(input), 8, repeats, width, height);
         }
-        run("random tree", random_tree(50000), 16, repeats, width, height);
+        run("random tree", spt::test::random_tree(50000), 16, repeats, width, height);
     } catch (const std::exception& e) {
         std::cerr << "icicle_bench: " << e.what() << "\n";
         return 65;
