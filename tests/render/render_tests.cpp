@@ -461,3 +461,32 @@ TEST(Rasterize, ThickSplinesMatchNaive) {
     }
     for (int n = 0; n < nodes; ++n) expect_matches_naive(sp, static_cast<std::uint32_t>(n), 128, 112);
 }
+
+TEST(CoveringNode, PaintedMatchesTheRenderDeepestTheDepthRule) {
+    const int w = 48, h = 40;
+    for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        Channel ch = test::random_channel(21, 150, w, h, kind, 0.02);
+        const std::size_t n = ch.tree.size();
+        ch.tree.depth.assign(n, 0);
+        for (std::size_t v = 1; v < n; ++v) ch.tree.depth[v] = ch.tree.depth[ch.tree.parent[v]] + 1;
+        ch.removed.assign(n, 0);
+        for (std::size_t v = 2; v < n; v += 4) ch.removed[v] = 1;
+        const auto image = render_channel(ch, w, h);
+        std::vector<std::vector<std::uint8_t>> masks(n);
+        for (std::uint32_t v = 1; v < n; ++v) naive_rasterize_node(ch.splines, v, w, h, masks[v]);
+        const NodeBBoxCache cache = build_bbox_cache(ch.splines, n, w, h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t p = static_cast<std::size_t>(y) * w + x;
+                const std::uint32_t painted = covering_node(ch, w, h, x, y, CoverRule::Painted);
+                ASSERT_EQ(ch.tree.level[painted], image[p]) << x << "," << y;
+                ASSERT_EQ(covering_node(ch, w, h, x, y, CoverRule::Painted, &cache.box), painted);
+                std::uint32_t deepest = 0;  // brute force over the naive masks, removed nodes included
+                for (std::uint32_t v = 1; v < n; ++v)
+                    if (masks[v][p] != 0 && (deepest == 0 || ch.tree.depth[v] >= ch.tree.depth[deepest])) deepest = v;
+                ASSERT_EQ(covering_node(ch, w, h, x, y, CoverRule::Deepest), deepest) << x << "," << y;
+            }
+        EXPECT_EQ(covering_node(ch, w, h, -1, 3, CoverRule::Painted), 0u);
+        EXPECT_EQ(covering_node(ch, w, h, 3, h, CoverRule::Deepest), 0u);
+    }
+}

@@ -71,25 +71,7 @@ long long smallest_node_at(const Document& doc, const Channel& ch, int x, int y)
     if (x < 0 || y < 0 || std::uint32_t(x) >= doc.width || std::uint32_t(y) >= doc.height) return -1;
     if (ch.pixel_node.size() == std::size_t(doc.width) * doc.height)
         return ch.pixel_node[std::size_t(y) * doc.width + std::size_t(x)];
-    if (!ch.has_splines) return 0;
-    const PixelRect clip{x, y, x + 1, y + 1};
-    std::vector<SplinePoint> samples;
-    long long best = 0;  // the root holds every pixel
-    for (std::uint32_t n = 1; n < ch.tree.size(); ++n) {
-        if (best > 0 && ch.tree.depth[n] < ch.tree.depth[std::size_t(best)]) continue;
-        const Extent e = shape_extent(ch, n);
-        if (e.empty || x < e.x0 || x > e.x1 || y < e.y0 || y > e.y1) continue;
-        samples.clear();
-        sample_node(ch.splines, n, kDefaultSampleSpacing, clip, samples);
-        for (const SplinePoint& p : samples) {
-            const double r = p.r + 0.5;
-            if (r >= 0 && (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) <= r * r) {
-                best = n;
-                break;
-            }
-        }
-    }
-    return best;
+    return covering_node(ch, int(doc.width), int(doc.height), x, y, CoverRule::Deepest);
 }
 
 std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, const Selector& s,

@@ -42,22 +42,7 @@ std::vector<std::uint32_t> locate_from_splines(const Channel& c, std::uint32_t w
     const std::size_t n = c.tree.size();
     if (!c.has_splines || c.splines.node_spline_offset.size() != n + 1)
         fail(kExitData, "channel " + c.name + " has no splines");
-    const bool has_removed = c.removed.size() == n;
-    const int iw = int(w), ih = int(h), ix = int(x), iy = int(y);
-    RasterScratch scratch;
-    NodeMask mask;
-    std::uint32_t best = 0;
-    // Candidates in the renderer's painting order: a later one with a level at least as deep wins.
-    for (std::uint32_t v = 1; v < n; ++v) {
-        if (has_removed && c.removed[v]) continue;
-        if (c.splines.node_spline_offset[v] == c.splines.node_spline_offset[v + 1]) continue;
-        const std::uint16_t lv = c.tree.level[v], lb = c.tree.level[best];
-        if (best != 0 && (c.kind == TreeKind::Max ? lv < lb : lv > lb)) continue;
-        const PixelRect box = boxes != nullptr && boxes->size() == n ? (*boxes)[v] : node_bbox(c.splines, v, iw, ih);
-        if (ix < box.x0 || ix >= box.x1 || iy < box.y0 || iy >= box.y1) continue;
-        rasterize_node(c.splines, v, iw, ih, scratch, mask);
-        if (mask.at(ix, iy)) best = v;
-    }
+    const std::uint32_t best = covering_node(c, int(w), int(h), int(x), int(y), CoverRule::Painted, boxes);
     return chain_from(c.tree, best);
 }
 

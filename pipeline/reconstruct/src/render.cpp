@@ -240,4 +240,45 @@ void render_region(const Channel& ch, int w, int h, PixelRect region, const Rend
     render_nodes(ch, w, clip, nodes, opt, image);
 }
 
+std::uint32_t covering_node(const Channel& ch, int w, int h, int x, int y, CoverRule rule,
+                            const std::vector<PixelRect>* boxes) {
+    check_image(w, h);
+    const std::size_t n = ch.tree.size();
+    if (x < 0 || y < 0 || x >= w || y >= h || n == 0 || !ch.has_splines) return 0;
+    if (ch.splines.node_spline_offset.size() != n + 1)
+        fail(kExitData, "channel " + ch.name + ": spline offsets do not match the node count");
+    const bool painted_rule = rule == CoverRule::Painted;
+    if (ch.tree.level.size() != n || (!painted_rule && ch.tree.depth.size() != n))
+        fail(kExitData, "channel " + ch.name + ": node array size mismatch");
+    const bool has_removed = ch.removed.size() == n;
+    const bool use_boxes = boxes != nullptr && boxes->size() == n;
+    const PixelRect clip{x, y, x + 1, y + 1};
+    std::vector<SplinePoint> samples;
+    std::uint32_t best = 0;
+    for (std::uint32_t v = 1; v < n; ++v) {
+        if (!has_shape(ch, v)) continue;
+        if (painted_rule) {
+            if (has_removed && ch.removed[v] != 0) continue;
+            const std::uint16_t lv = ch.tree.level[v], lb = ch.tree.level[best];
+            if (best != 0 && (ch.kind == TreeKind::Max ? lv < lb : lv > lb)) continue;
+        } else if (best != 0 && ch.tree.depth[v] < ch.tree.depth[best]) {
+            continue;
+        }
+        const PixelRect box = use_boxes ? (*boxes)[v] : node_bbox(ch.splines, v, w, h);
+        if (x < box.x0 || x >= box.x1 || y < box.y0 || y >= box.y1) continue;
+        samples.clear();
+        sample_node(ch.splines, v, kDefaultSampleSpacing, clip, samples);
+        for (const SplinePoint& s : samples) {
+            double R, R2;
+            if (!detail::disc_valid(s, R, R2)) continue;
+            const double dy = static_cast<double>(y) - s.y;
+            if (detail::covers(static_cast<double>(x), s.x, dy * dy, R2)) {
+                best = v;
+                break;
+            }
+        }
+    }
+    return best;
+}
+
 }  // namespace spt
