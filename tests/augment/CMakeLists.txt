@@ -5,9 +5,4 @@ gtest_discover_tests(augment_tests DISCOVERY_TIMEOUT 60)
 # End to end on four real MNIST digits (tests/augment/data, no network): variants differ from
 # the original, keep its shape (IoU bound), are byte-identical for a seed and any -j, exactly N
 # files; bad inputs fail with one line and write nothing.
-foreach(group Variants BadInput)
-  add_test(NAME augment.${group}
-           COMMAND ${CMAKE_COMMAND} -E env SPLINETREE_BIN=${CMAKE_BINARY_DIR}/bin
-                   ${SPLINETREE_PYTHON} -m unittest -v test_augment.${group}
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-endforeach()
+spt_add_python_tests(augment test_augment Variants BadInput)

@@ -6,9 +6,4 @@ gtest_discover_tests(icicle_tests TEST_PREFIX icicle. DISCOVERY_TIMEOUT 60)
 
 # End-to-end (Python + numpy/scipy/scikit-image as the independent side); needs the stage
 # executables in build/bin (tree, skeletonize, fit-splines, encode, reconstruct, icicle, locate).
-foreach(group Figure2 LayoutFromSvg Locate BadInput RemovedAfterEdit Determinism)
-  add_test(NAME icicle.${group}
-           COMMAND ${CMAKE_COMMAND} -E env SPLINETREE_BIN=${CMAKE_BINARY_DIR}/bin
-                   ${SPLINETREE_PYTHON} -m unittest -v test_icicle.${group}
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-endforeach()
+spt_add_python_tests(icicle test_icicle Figure2 LayoutFromSvg Locate BadInput RemovedAfterEdit Determinism)
