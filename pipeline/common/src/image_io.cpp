@@ -1,6 +1,6 @@
 #include "spt/image_io.hpp"
 
-#include <fcntl.h>
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,19 +10,13 @@
 #include <fstream>
 #include <memory>
 
-#include <OpenImageIO/imageio.h>
 #include <xxhash.h>
 
+#include "image_backend.hpp"
 #include "spt/errors.hpp"
 
 namespace spt {
 namespace {
-
-std::string one_line(std::string text) {
-    std::replace(text.begin(), text.end(), '\n', ' ');
-    while (!text.empty() && text.back() == ' ') text.pop_back();
-    return text.empty() ? "unknown error" : text;
-}
 
 void require_input_file(const std::string& path) {
     std::error_code ec;
@@ -31,28 +25,27 @@ void require_input_file(const std::string& path) {
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
 }
 
-// Some codec libraries under OIIO (libpng) print their own messages on stderr before OIIO
-// reports the same error; the tools promise one line per error, so fd 2 points at /dev/null
-// while a file is decoded (OIIO's error text is still returned).
-class QuietStderr {
-public:
-    QuietStderr() : saved_(::dup(2)) {
-        const int null = ::open("/dev/null", O_WRONLY);
-        if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
-        if (null >= 0) ::close(null);
-    }
-    ~QuietStderr() {
-        if (saved_ >= 0) {
-            ::dup2(saved_, 2);
-            ::close(saved_);
+// The OpenImageIO module, loaded on first use from lib/splinetree next to the executable's
+// bin folder (the same layout in the build tree and in an install prefix).
+const ImageBackend& backend() {
+    static const ImageBackend* loaded = [] {
+        std::error_code ec;
+        const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+        const std::string module =
+            (exe.parent_path().parent_path() / "lib" / "splinetree" / "libspt_image_oiio.so").string();
+        void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (handle == nullptr) {
+            const char* why = ::dlerror();
+            fail(kExitIo, std::string("cannot load the image module: ") + (why ? why : module.c_str()));
         }
-    }
-    QuietStderr(const QuietStderr&) = delete;
-    QuietStderr& operator=(const QuietStderr&) = delete;
-
-private:
-    int saved_;
-};
+        using Entry = const ImageBackend* (*)();
+        const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "spt_image_backend"));
+        const ImageBackend* b = entry != nullptr ? entry() : nullptr;
+        if (b == nullptr || b->abi != kImageBackendAbi) fail(kExitIo, module + ": not a splinetree image module of this version");
+        return b;
+    }();
+    return *loaded;
+}
 
 int clamp_round(double v, int max_value) {
     return static_cast<int>(std::clamp(std::lround(v), 0L, static_cast<long>(max_value)));
@@ -77,68 +70,23 @@ void ycbcr_to_rgb(int y, int cb, int cr, int max_value, std::uint16_t& r, std::u
 
 PlaneImage read_image(const std::string& path, const ImageReadOptions& options) {
     require_input_file(path);
-    // Keep alpha unassociated, as stored: OIIO would otherwise premultiply colour by alpha.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    const QuietStderr quiet;
-    auto input = OIIO::ImageInput::open(path, &config);
-    if (!input) fail(kExitData, path + ": not a readable image: " + one_line(OIIO::geterror()));
-    const OIIO::ImageSpec& spec = input->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1)
-        fail(kExitData, path + ": unsupported image geometry");
-    if (spec.deep) fail(kExitData, path + ": deep images are not supported");
-    const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
-    if (pixels > options.max_pixels)
-        fail(kExitData, path + ": " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                            " pixels exceeds --max-pixels " + std::to_string(options.max_pixels));
-    const int nch = spec.nchannels;
-    if (nch < 1 || nch > 4) fail(kExitData, path + ": " + std::to_string(nch) + " channels (supported: 1 to 4)");
-    if (nch == 4) {
-        std::string names;
-        for (const auto& n : spec.channelnames) names += n;
-        if (names == "CMYK" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK")
-            fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
-    }
-
+    RawImage raw;
+    backend().read(path, options.max_pixels, raw);
     PlaneImage image;
-    image.width = static_cast<std::uint32_t>(spec.width);
-    image.height = static_cast<std::uint32_t>(spec.height);
-    image.source_format = input->format_name();
-    const OIIO::TypeDesc native = spec.format;
-    const bool is8 = native == OIIO::TypeDesc::UINT8 && spec.channelformats.empty();
-    const bool is16 = native == OIIO::TypeDesc::UINT16 && spec.channelformats.empty();
-    image.bit_depth = is8 ? 8 : 16;
-    image.from_float = !is8 && !is16;
-    const int max_value = is8 ? 255 : 65535;
+    image.width = raw.width;
+    image.height = raw.height;
+    image.source_format = raw.format_name;
+    image.bit_depth = raw.bit_depth;
+    image.from_float = raw.from_float;
+    image.float_lo = raw.float_lo;
+    image.float_hi = raw.float_hi;
+    const int max_value = raw.bit_depth == 8 ? 255 : 65535;
+    const int nch = raw.channels;
+    const std::uint64_t pixels = std::uint64_t(raw.width) * raw.height;
+    const std::vector<std::uint16_t>& samples = raw.samples;
 
-    std::vector<std::uint16_t> samples(pixels * nch);
-    if (image.from_float) {
-        std::vector<float> values(pixels * nch);
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, values.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
-        double lo = 0.0, hi = 1.0;
-        for (float v : values) {
-            if (!std::isfinite(v)) fail(kExitData, path + ": image holds NaN or infinite samples");
-            lo = std::min(lo, double(v));
-            hi = std::max(hi, double(v));
-        }
-        image.float_lo = lo;
-        image.float_hi = hi;
-        for (std::size_t i = 0; i < values.size(); ++i)
-            samples[i] = static_cast<std::uint16_t>(clamp_round((values[i] - lo) / (hi - lo) * 65535.0, 65535));
-    } else if (is8) {
-        std::vector<std::uint8_t> bytes(pixels * nch);
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT8, bytes.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
-        std::copy(bytes.begin(), bytes.end(), samples.begin());
-    } else {
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT16, samples.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
-    }
-    input->close();
-
-    const bool has_alpha = nch == 2 || nch == 4;
-    const int alpha = has_alpha ? (spec.alpha_channel >= 0 ? spec.alpha_channel : nch - 1) : -1;
+    const int alpha = raw.alpha_channel;
+    const bool has_alpha = alpha >= 0;
     int colour[3], ncolour = 0;
     for (int c = 0; c < nch; ++c)
         if (c != alpha) colour[ncolour++] = c;
@@ -208,37 +156,12 @@ void write_image(const std::string& path, std::uint32_t width, std::uint32_t hei
     temp_name += std::to_string(::getpid());
     temp_name += target.extension().string();
     const fs::path temp = target.parent_path() / temp_name;
-    auto output = OIIO::ImageOutput::create(temp.string());
-    if (!output) fail(kExitCantCreate, path + ": no image writer for this file extension");
-    const bool is_float_format = std::string(output->format_name()) == "openexr";
-    const int max_value = bit_depth == 8 ? 255 : 65535;
-    OIIO::TypeDesc type = is_float_format ? OIIO::TypeDesc::HALF
-                                          : (bit_depth == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-    OIIO::ImageSpec spec(int(width), int(height), channels, type);
-    if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
-    if (channels == 2) spec.channelnames = {"Y", "A"};
-    spec.attribute("oiio:UnassociatedAlpha", 1);  // samples are straight (not premultiplied)
-    if (!output->open(temp.string(), spec)) fail(kExitCantCreate, path + ": cannot create: " + one_line(output->geterror()));
-    bool ok;
-    if (is_float_format) {
-        std::vector<float> values(samples.size());
-        for (std::size_t i = 0; i < samples.size(); ++i) {
-            const double unit = samples[i] / double(max_value);
-            const bool is_alpha = (channels == 2 || channels == 4) && (i % channels) == std::size_t(channels - 1);
-            values[i] = float(from_float && !is_alpha ? float_lo + unit * (float_hi - float_lo) : unit);
-        }
-        ok = output->write_image(OIIO::TypeDesc::FLOAT, values.data());
-    } else if (bit_depth == 8) {
-        std::vector<std::uint8_t> bytes(samples.begin(), samples.end());
-        ok = output->write_image(OIIO::TypeDesc::UINT8, bytes.data());
-    } else {
-        ok = output->write_image(OIIO::TypeDesc::UINT16, samples.data());
-    }
-    ok = output->close() && ok;
-    if (!ok) {
+    try {
+        backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float);
+    } catch (...) {
         std::error_code ec;
         fs::remove(temp, ec);
-        fail(kExitIo, path + ": write failed: " + one_line(output->geterror()));
+        throw;
     }
     std::error_code ec;
     fs::rename(temp, target, ec);

@@ -1,0 +1,148 @@
+// The OpenImageIO module behind image_io.cpp (see image_backend.hpp).
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <OpenImageIO/imageio.h>
+
+#include "image_backend.hpp"
+#include "spt/errors.hpp"
+
+namespace spt {
+namespace {
+
+std::string one_line(std::string text) {
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    while (!text.empty() && text.back() == ' ') text.pop_back();
+    return text.empty() ? "unknown error" : text;
+}
+
+// Some codec libraries under OIIO (libpng) print their own messages on stderr before OIIO
+// reports the same error; the tools promise one line per error, so fd 2 points at /dev/null
+// while a file is decoded (OIIO's error text is still returned).
+class QuietStderr {
+public:
+    QuietStderr() : saved_(::dup(2)) {
+        const int null = ::open("/dev/null", O_WRONLY);
+        if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+        if (null >= 0) ::close(null);
+    }
+    ~QuietStderr() {
+        if (saved_ >= 0) {
+            ::dup2(saved_, 2);
+            ::close(saved_);
+        }
+    }
+    QuietStderr(const QuietStderr&) = delete;
+    QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+    int saved_;
+};
+
+void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image) {
+    // Keep alpha unassociated, as stored: OIIO would otherwise premultiply colour by alpha.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    const QuietStderr quiet;
+    auto input = OIIO::ImageInput::open(path, &config);
+    if (!input) fail(kExitData, path + ": not a readable image: " + one_line(OIIO::geterror()));
+    const OIIO::ImageSpec& spec = input->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1)
+        fail(kExitData, path + ": unsupported image geometry");
+    if (spec.deep) fail(kExitData, path + ": deep images are not supported");
+    const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
+    if (pixels > max_pixels)
+        fail(kExitData, path + ": " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                            " pixels exceeds --max-pixels " + std::to_string(max_pixels));
+    const int nch = spec.nchannels;
+    if (nch < 1 || nch > 4) fail(kExitData, path + ": " + std::to_string(nch) + " channels (supported: 1 to 4)");
+    if (nch == 4) {
+        std::string names;
+        for (const auto& n : spec.channelnames) names += n;
+        if (names == "CMYK" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK")
+            fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
+    }
+
+    image.width = static_cast<std::uint32_t>(spec.width);
+    image.height = static_cast<std::uint32_t>(spec.height);
+    image.channels = nch;
+    const bool has_alpha = nch == 2 || nch == 4;
+    image.alpha_channel = has_alpha ? (spec.alpha_channel >= 0 ? spec.alpha_channel : nch - 1) : -1;
+    image.format_name = input->format_name();
+    const OIIO::TypeDesc native = spec.format;
+    const bool is8 = native == OIIO::TypeDesc::UINT8 && spec.channelformats.empty();
+    const bool is16 = native == OIIO::TypeDesc::UINT16 && spec.channelformats.empty();
+    image.bit_depth = is8 ? 8 : 16;
+    image.from_float = !is8 && !is16;
+
+    std::vector<std::uint16_t>& samples = image.samples;
+    samples.resize(pixels * nch);
+    if (image.from_float) {
+        std::vector<float> values(pixels * nch);
+        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, values.data()))
+            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
+        double lo = 0.0, hi = 1.0;
+        for (float v : values) {
+            if (!std::isfinite(v)) fail(kExitData, path + ": image holds NaN or infinite samples");
+            lo = std::min(lo, double(v));
+            hi = std::max(hi, double(v));
+        }
+        image.float_lo = lo;
+        image.float_hi = hi;
+        for (std::size_t i = 0; i < values.size(); ++i)
+            samples[i] = static_cast<std::uint16_t>(
+                std::clamp(std::lround((values[i] - lo) / (hi - lo) * 65535.0), 0L, 65535L));
+    } else if (is8) {
+        std::vector<std::uint8_t> bytes(pixels * nch);
+        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT8, bytes.data()))
+            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
+        std::copy(bytes.begin(), bytes.end(), samples.begin());
+    } else {
+        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT16, samples.data()))
+            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
+    }
+    input->close();
+}
+
+void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
+               int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
+               double float_hi, bool from_float) {
+    auto output = OIIO::ImageOutput::create(file);
+    if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
+    const bool is_float_format = std::string(output->format_name()) == "openexr";
+    const int max_value = bit_depth == 8 ? 255 : 65535;
+    OIIO::TypeDesc type = is_float_format ? OIIO::TypeDesc::HALF
+                                          : (bit_depth == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+    OIIO::ImageSpec spec(int(width), int(height), channels, type);
+    if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
+    if (channels == 2) spec.channelnames = {"Y", "A"};
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // samples are straight (not premultiplied)
+    if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
+    bool ok;
+    if (is_float_format) {
+        std::vector<float> values(samples.size());
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+            const double unit = samples[i] / double(max_value);
+            const bool is_alpha = (channels == 2 || channels == 4) && (i % channels) == std::size_t(channels - 1);
+            values[i] = float(from_float && !is_alpha ? float_lo + unit * (float_hi - float_lo) : unit);
+        }
+        ok = output->write_image(OIIO::TypeDesc::FLOAT, values.data());
+    } else if (bit_depth == 8) {
+        std::vector<std::uint8_t> bytes(samples.begin(), samples.end());
+        ok = output->write_image(OIIO::TypeDesc::UINT8, bytes.data());
+    } else {
+        ok = output->write_image(OIIO::TypeDesc::UINT16, samples.data());
+    }
+    ok = output->close() && ok;
+    if (!ok) fail(kExitIo, shown + ": write failed: " + one_line(output->geterror()));
+}
+
+constexpr ImageBackend kBackend{kImageBackendAbi, read_raw, write_raw};
+
+}  // namespace
+}  // namespace spt
+
+extern "C" const spt::ImageBackend* spt_image_backend() { return &spt::kBackend; }
