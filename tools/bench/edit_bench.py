@@ -2,7 +2,8 @@
 """Edit speed: a 10-operation script applied to camera (paper and compact presets), then rendered.
 Prints a Markdown table: best of 5 in one process (edit_inprocess: container read, edit, render,
 PNG write), and best of 5 wall times of `splinetree edit IN SCRIPT --render OUT` (which adds the
-process start-up), also with the edited container written. usage: edit_bench.py BIN_DIR"""
+process start-up and loading the image module), also with the edited container written, and of
+`splinetree edit IN SCRIPT -o OUT.spt` alone (no image: a make pipeline's edit step). usage: edit_bench.py BIN_DIR"""
 import json
 import os
 import subprocess
@@ -43,8 +44,8 @@ with tempfile.TemporaryDirectory() as tmp:
     script = os.path.join(tmp, "ten.json")
     with open(script, "w") as f:
         json.dump(SCRIPT, f)
-    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms) | + write .spt (ms) |")
-    print("|---|---|---|---|---|---|")
+    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms) | + write .spt (ms) | `edit -o .spt` only (ms) |")
+    print("|---|---|---|---|---|---|---|")
     for preset in ("paper", "compact"):
         spt = os.path.join(tmp, preset + ".spt")
         subprocess.run([os.path.join(BIN, "splinetree"), "encode", CAMERA, "-o", spt, "-q", "--preset", preset], check=True)
@@ -53,8 +54,9 @@ with tempfile.TemporaryDirectory() as tmp:
         edit = [os.path.join(BIN, "splinetree-edit"), spt, script, "--render", os.path.join(tmp, "out.png")]
         render_only = best_of(edit)
         with_write = best_of(edit + ["-o", os.path.join(tmp, "out.spt")])
+        spt_only = best_of([os.path.join(BIN, "splinetree-edit"), spt, script, "-o", os.path.join(tmp, "out2.spt")])
         inproc = json.loads(subprocess.run([os.path.join(BIN, "edit_inprocess"), spt, script, os.path.join(tmp, "o.png"), "5"],
                                            check=True, capture_output=True).stdout)
         phases = ", ".join(f"{k} {v:.0f}" for k, v in inproc.items() if k != "total")
         print(f"| {preset} | {os.path.getsize(spt) / 1e6:.2f} MB | {ch['node_count']} / {ch['spline_count']} | "
-              f"**{inproc['total']:.0f}** ({phases}) | {render_only:.0f} | {with_write:.0f} |")
+              f"**{inproc['total']:.0f}** ({phases}) | {render_only:.0f} | {with_write:.0f} | {spt_only:.0f} |")
