@@ -117,6 +117,22 @@ TEST(SampleSpline, DiscSamplesFollowTheLocalRadius) {
     }
 }
 
+TEST(SampleSpline, ConcentricDiscsKeepTheirRadiusBulge) {
+    // Every control point at one place, radii 1, 12, 12, 1: the curve has no length, yet the
+    // disc at t = 0.5 (radius 9.25) is the shape, so the samples must reach it.
+    const float x[] = {0, 0, 0, 0}, y[] = {0, 0, 0, 0}, r[] = {1, 12, 12, 1};
+    for (const bool discs : {false, true}) {
+        std::vector<SplinePoint> s;
+        if (discs)
+            sample_spline_discs(3, x, y, r, 4, 0.5, s);
+        else
+            sample_spline(3, x, y, r, 4, 0.5, s);
+        double largest = 0;
+        for (const SplinePoint& p : s) largest = std::max(largest, p.r);
+        EXPECT_NEAR(largest, 9.25, 1e-9) << (discs ? "discs" : "uniform");
+    }
+}
+
 TEST(SampleSpline, DegreeZeroIsItsControlPoints) {
     const float x[] = {1, 5, 9}, y[] = {2, 2, 3}, r[] = {1, 2, 3};
     std::vector<SplinePoint> s;

@@ -204,6 +204,13 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
     // At least 4 samples per knot span: with wide spacing (thick branches) a radius bulge
     // inside a short span would otherwise fall between two samples.
     auto eval = [&](double t) { return poly.eval(t); };
+    if (length == 0.0) {  // concentric discs (all control points at one place): steps in t
+        const int steps = 4 * (n - degree);
+        out.push_back(first);
+        for (int i = 1; i < steps; ++i) out.push_back(eval(static_cast<double>(i) / steps));
+        out.push_back(q);
+        return;
+    }
     walk(eval, t_of, length, length / (4.0 * (n - degree)), first, q, spacing, out);
 }
 
