@@ -3,10 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
+#include <future>
 #include <limits>
 #include <memory>
-#include <thread>
 
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
@@ -211,33 +210,14 @@ std::vector<std::int32_t> decode_cp_draco(std::span<const std::uint8_t> bytes, s
 }
 
 CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads) {
-    // The two candidates are independent: code them at once on two threads when there is enough
-    // work to pay for a thread. The choice depends only on the sizes, never on the timing.
-    std::vector<std::uint8_t> draco;
-    std::exception_ptr draco_error;
-    auto code_draco = [&] {
-        try {
-            draco = encode_cp_draco_int(xyr);
-        } catch (...) {
-            draco_error = std::current_exception();
-        }
-    };
-    CpEncoded best{CpCoder::DeltaZstd, {}};
-    if (threads != 1 && xyr.size() >= kCpParallelMinValues) {
-        std::thread worker(code_draco);
-        try {
-            best.bytes = encode_cp_delta_zstd(xyr);
-        } catch (...) {
-            worker.join();
-            throw;
-        }
-        worker.join();
-    } else {
-        best.bytes = encode_cp_delta_zstd(xyr);
-        code_draco();
-    }
-    if (draco_error) std::rethrow_exception(draco_error);
-    if (!draco.empty() && draco.size() < best.bytes.size()) best = {CpCoder::DracoInt, std::move(draco)};
+    // The two candidates are independent: Draco codes on a second thread when there is enough
+    // work to pay for one. The choice depends only on the sizes, never on the timing.
+    const bool parallel = threads != 1 && xyr.size() >= kCpParallelMinValues;
+    auto draco = std::async(parallel ? std::launch::async : std::launch::deferred,
+                            [xyr] { return encode_cp_draco_int(xyr); });
+    CpEncoded best{CpCoder::DeltaZstd, encode_cp_delta_zstd(xyr)};
+    std::vector<std::uint8_t> d = draco.get();
+    if (!d.empty() && d.size() < best.bytes.size()) best = {CpCoder::DracoInt, std::move(d)};
     return best;
 }
 
