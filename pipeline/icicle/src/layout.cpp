@@ -219,18 +219,4 @@ IcicleItems icicle_items(const IcicleLayout& L, const NodeArrays& t, double min_
     return it;
 }
 
-const Channel& pick_channel(const Document& doc, const std::string& name, const std::string& file) {
-    if (doc.channels.empty()) fail(kExitData, file + ": container has no channels");
-    if (name.empty()) return doc.channels.front();
-    for (const auto& c : doc.channels)
-        if (c.name == name) return c;
-    if (std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }) && name.size() < 4) {
-        const std::size_t k = std::stoul(name);
-        if (k < doc.channels.size()) return doc.channels[k];
-    }
-    std::string names;
-    for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
-    fail(kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
-}
-
 }  // namespace spt

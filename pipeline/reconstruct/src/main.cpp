@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "spt/channel_option.hpp"
 #include "spt/cli.hpp"
 #include "spt/node_list.hpp"
 #include "spt/component_tree.hpp"
@@ -15,13 +16,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-
-const spt::Channel& find_channel(const spt::Document& doc, const std::string& name, const std::string& file) {
-    if (name.empty()) return doc.channels.front();
-    for (const auto& c : doc.channels)
-        if (c.name == name) return c;
-    spt::fail(spt::kExitUsage, file + ": no channel '" + name + "'");
-}
 
 }  // namespace
 
@@ -52,7 +46,7 @@ int main(int argc, char** argv) {
             const double decode_ms = ms_since(start);
             if (doc.channels.empty()) spt::fail(spt::kExitData, input + ": container has no channels");
             const int w = int(doc.width), h = int(doc.height);
-            const spt::Channel& selected = find_channel(doc, channel_name, input);
+            const spt::Channel& selected = spt::pick_channel(doc, channel_name, input);
             const bool all_splines = [&] {
                 for (const auto& c : doc.channels)
                     if (!c.has_splines) return false;
@@ -69,9 +63,11 @@ int main(int argc, char** argv) {
             planes.height = doc.height;
             planes.bit_depth = doc.bit_depth;
             std::vector<std::uint8_t> subset;
+            std::vector<std::uint32_t> subset_nodes;
             if (!nodes_text.empty()) {
+                subset_nodes = spt::parse_node_list(nodes_text, selected.tree.size());
                 subset.assign(selected.tree.size(), 0);
-                for (auto n : spt::parse_node_list(nodes_text, selected.tree.size())) subset[n] = 1;
+                for (auto n : subset_nodes) subset[n] = 1;
             }
             std::vector<std::uint8_t> mask;
             if (mask_node >= 0) {
@@ -122,7 +118,7 @@ int main(int argc, char** argv) {
                 if (!overlay.empty()) {
                     std::vector<std::uint32_t> all;
                     if (!chosen.empty()) all = chosen;
-                    else if (!subset.empty()) all = spt::parse_node_list(nodes_text, selected.tree.size());
+                    else if (!subset.empty()) all = subset_nodes;
                     else for (std::uint32_t n = 1; n < selected.tree.size(); ++n) all.push_back(n);
                     if (overlay == "splines") spt::overlay_splines(selected.splines, all, w, h, rgb.data());
                     else spt::overlay_control_points(selected.splines, all, w, h, rgb.data());

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "spt/document.hpp"
+#include "spt/channel_option.hpp"
 #include "spt/node_list.hpp"
 #include "spt/render.hpp"
 
@@ -140,10 +141,8 @@ int text_width(const std::string& text);
 
 // ---- Node lists ----
 
-// parse_node_list: spt/node_list.hpp (shared with reconstruct and augment).
-
-// --channel NAME|INDEX (empty = the first). Errors: 65 no channels, 64 unknown name (naming `file`).
-const Channel& pick_channel(const Document& doc, const std::string& name, const std::string& file);
+// parse_node_list: spt/node_list.hpp, pick_channel: spt/channel_option.hpp (shared with
+// reconstruct and augment).
 
 // ---- locate ----
 
