@@ -50,8 +50,11 @@ struct CurvePoint {
 
 // Point, radius and first two (x, y) derivatives at t in one Cox-de Boor pass: the triangle's
 // rows for degrees p - 1 and p - 2 on the same span are the bases of the derivative splines.
+// The degree is a template parameter so that the triangle unrolls (this is the fitter's hot loop).
+template <int P>
 CurvePoint eval_xy(const CurveView& c, double t) {
-    const int p = c.p, n = c.n;
+    constexpr int p = P;
+    const int n = c.n;
     const int span = clamped_span(t, n, p);
     const double inv = 1.0 / static_cast<double>(n - p);
     const auto knot = [&](int i) { return i <= p ? 0.0 : (i >= n ? 1.0 : (i - p) * inv); };
@@ -95,15 +98,16 @@ struct Projection {
 
 // Local projection of (sx, sy) onto the curve by Newton steps on |C(t) - s|^2 from t0; returns
 // the best point seen (so the distance is always that of a real curve point: an upper bound).
-Projection project(const CurveView& c, double sx, double sy, double t0, int steps) {
+template <int P>
+Projection project_p(const CurveView& c, double sx, double sy, double t0, int steps) {
     double t = t0;
     Projection best{t0, std::numeric_limits<double>::infinity(), 0.0};
     for (int it = 0;; ++it) {
-        const CurvePoint q = eval_xy(c, t);
+        const CurvePoint q = eval_xy<P>(c, t);
         const double ex = q.x - sx, ey = q.y - sy;
         const double d2 = ex * ex + ey * ey;
         if (d2 < best.d2) best = {t, d2, q.r};
-        if (it == steps || c.p == 0) break;
+        if (it == steps || P == 0) break;
         const double g = q.dx * ex + q.dy * ey;
         const double speed2 = q.dx * q.dx + q.dy * q.dy;
         double h = speed2 + q.ddx * ex + q.ddy * ey;
@@ -116,6 +120,43 @@ Projection project(const CurveView& c, double sx, double sy, double t0, int step
         t = tn;
     }
     return best;
+}
+
+// Per sample segment, the constants of Fitter::segment_gap, computed once per branch (every trial
+// of every piece measures against the same segments). Along the unit direction (ux, uy),
+// rho(u) = r_i + slope * u; the stationary point of |Q - P(u)| - rho(u) lies shift * h beyond the
+// foot of the perpendicular (h: distance to the line), clamped to [u_min, u_max]: the segment, or
+// its end of larger radius when |slope| >= 1 (that end's disc then holds the whole tube).
+void prepare_segments(FitScratch& s) {
+    const std::size_t m = s.px.size();
+    s.segments.resize(m > 0 ? m - 1 : 0);
+    for (std::size_t i = 0; i + 1 < m; ++i) {
+        const double dx = s.px[i + 1] - s.px[i], dy = s.py[i + 1] - s.py[i], dr = s.pr[i + 1] - s.pr[i];
+        const double len2 = dx * dx + dy * dy;
+        TubeSegment& g = s.segments[i];
+        if (!(len2 > 1e-18)) {  // a point: the larger of the two discs
+            g = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, std::max(s.pr[i], s.pr[i + 1]), true};
+            continue;
+        }
+        const double len = std::sqrt(len2);
+        const double k = dr / len;
+        if (k >= 1.0)
+            g = {dx / len, dy / len, len, len, k, 0.0, 0.0, false};
+        else if (k <= -1.0)
+            g = {dx / len, dy / len, 0.0, 0.0, k, 0.0, 0.0, false};
+        else
+            g = {dx / len, dy / len, 0.0, len, k, k / std::sqrt(1.0 - k * k), 0.0, false};
+    }
+}
+
+Projection project(const CurveView& c, double sx, double sy, double t0, int steps) {
+    static_assert(kMaxSplineDegree == 3);
+    switch (c.p) {
+        case 0: return project_p<0>(c, sx, sy, t0, steps);
+        case 1: return project_p<1>(c, sx, sy, t0, steps);
+        case 2: return project_p<2>(c, sx, sy, t0, steps);
+        default: return project_p<3>(c, sx, sy, t0, steps);
+    }
 }
 
 struct Fitter {
@@ -332,29 +373,22 @@ struct Fitter {
     // Gap of a disc centred at (qx, qy) to the tube of the sample segment [i, i + 1]: the minimum
     // over the segment of |Q - P(u)| - rho(u), rho linear from r_i to r_{i+1}. A disc of radius r at Q
     // lies inside that segment's tube iff r + gap <= 0. The function is convex in u, so the clamped
-    // stationary point is the minimum.
+    // stationary point is the minimum. The per-segment constants come from prepare_segments.
     double segment_gap(double qx, double qy, std::size_t i) const {
-        const double x0 = s.px[i], y0 = s.py[i], r0 = s.pr[i];
-        const double dx = s.px[i + 1] - x0, dy = s.py[i + 1] - y0, dr = s.pr[i + 1] - r0;
-        const double ex = qx - x0, ey = qy - y0;
-        const double len2 = dx * dx + dy * dy;
-        if (!(len2 > 1e-18)) return std::sqrt(ex * ex + ey * ey) - std::max(r0, s.pr[i + 1]);
-        const double len = std::sqrt(len2);
-        const double along = (ex * dx + ey * dy) / len, h = std::abs(ex * dy - ey * dx) / len;
-        const double k = dr / len;  // d rho / d u
-        double u;
-        if (k >= 1.0) {
-            u = len;
-        } else if (k <= -1.0) {
-            u = 0.0;
-        } else {
-            u = std::clamp(along + k * h / std::sqrt(1.0 - k * k), 0.0, len);
-        }
+        const TubeSegment& g = s.segments[i];
+        const double ex = qx - s.px[i], ey = qy - s.py[i];
+        if (g.point) return std::sqrt(ex * ex + ey * ey) - g.point_r;
+        const double along = ex * g.ux + ey * g.uy, h = std::abs(ex * g.uy - ey * g.ux);
+        const double u = std::clamp(along + g.shift * h, g.u_min, g.u_max);
         const double du = u - along;
-        return std::sqrt(du * du + h * h) - (r0 + k * u);
+        return std::sqrt(du * du + h * h) - (s.pr[i] + g.slope * u);
     }
 
     static constexpr double kDenseSpacing = 0.3;   // px between the curve points checked for excess
+    // The search for the smallest conservative count checks every kCoarseFactor-th of those points
+    // (each check costs in proportion); only the count it settles on is checked densely.
+    static constexpr double kCoarseFactor = 3.0;
+    double dense_spacing = kDenseSpacing;          // in use by make_conservative
     // The excess may peak between the checked points (the tube of jagged samples has notches):
     // they are held to the allowance minus this.
     static constexpr double kSamplingMargin = 0.04;
@@ -446,7 +480,7 @@ struct Fitter {
         double poly = 0.0;
         for (int j = 0; j + 1 < ncp; ++j)
             poly += std::hypot(static_cast<double>(s.cx[j + 1]) - s.cx[j], static_cast<double>(s.cy[j + 1]) - s.cy[j]);
-        const double want = std::ceil(poly / kDenseSpacing);
+        const double want = std::ceil(poly / dense_spacing);
         const std::size_t nd = static_cast<std::size_t>(std::clamp(
             std::isfinite(want) ? want : 0.0, 4.0 * (ncp - p) + 1.0, 8.0 * static_cast<double>(m) + 16.0));
         const int w = p + 1;
@@ -614,9 +648,14 @@ struct Fitter {
             // stepping by one matches the counts the all-conservative search chose (node IoU).
             const auto strict = [&](int n) {
                 solve(a, b, p, n);
-                const FitStats st = n == good ? FitStats{} : measure(a, b, p, n, n != cap);
-                if (n == cap && n != good) at_cap = st;
-                if ((n == good || ok(st)) && conservative(a, b, p, n)) {
+                // No plain check first: conservative() ends with one on the same positions (only
+                // radii change), and counts above `good` nearly always pass it. The cap's plain
+                // errors are kept: they choose the split when no count is conservative.
+                if (n == cap && n != good) {
+                    at_cap = measure(a, b, p, n, false);
+                    if (!ok(at_cap)) return false;
+                }
+                if (conservative(a, b, p, n)) {
                     s.kx = s.cx;
                     s.ky = s.cy;
                     s.kr = s.cr;
@@ -624,20 +663,34 @@ struct Fitter {
                 }
                 return false;
             };
-            int sfail = good - 1, spass = 0;
-            for (int n = good; spass == 0; n = std::min(cap, 2 * n)) {
-                if (strict(n)) {
-                    spass = n;
-                } else {
-                    sfail = n;
-                    if (n == cap) break;
+            // Smallest passing count from n0 up (0: none up to the cap); sfail: the largest failing one.
+            const auto search = [&](int n0, int& sfail) {
+                int spass = 0;
+                for (int n = n0; spass == 0; n = std::min(cap, 2 * n)) {
+                    if (strict(n)) {
+                        spass = n;
+                    } else {
+                        sfail = n;
+                        if (n == cap) break;
+                    }
                 }
-            }
-            if (spass) {
-                while (spass - sfail > 1) {
+                while (spass != 0 && spass - sfail > 1) {
                     const int mid = sfail + (spass - sfail) / 2;
                     if (strict(mid)) spass = mid; else sfail = mid;
                 }
+                return spass;
+            };
+            int sfail = good - 1;
+            dense_spacing = kDenseSpacing * kCoarseFactor;
+            int spass = search(good, sfail);
+            dense_spacing = kDenseSpacing;
+            // The dense check of the coarse result (which also leaves its control points in s.k*);
+            // when it fails, the search goes on densely from the next count.
+            if (spass != 0 && !strict(spass)) {
+                sfail = spass;
+                spass = spass < cap ? search(spass + 1, sfail) : 0;
+            }
+            if (spass) {
                 // One control point fewer may do with corrected parameters.
                 if (sfail > p && sfail >= 3 && corrected_fit(a, b, p, sfail, 1)) {
                     emit(p, s.cx, s.cy, s.cr, sfail, m);
@@ -714,6 +767,7 @@ void fit_branch(const float* x, const float* y, const float* r, std::size_t n, c
         out.spline_cp_offset.push_back(static_cast<std::uint32_t>(out.x.size()));
         return;
     }
+    prepare_segments(s);
     Fitter f{params, s, out, std::clamp(params.max_degree, 1, kMaxSplineDegree)};
     f.piece(0, m - 1, 0.0);
 }

@@ -63,6 +63,13 @@ struct SplineList {
 };
 
 // Reusable buffers; one per thread. Contents are meaningless between calls.
+// One segment between consecutive samples, prepared for the tube-gap test of the conservative radii.
+struct TubeSegment {
+    double ux, uy, u_min, u_max, slope, shift;
+    double point_r;  // a segment of no length: the larger radius of its two samples
+    bool point;
+};
+
 struct FitScratch {
     std::vector<double> px, py, pr;     // cleaned samples of the branch
     std::vector<double> t;              // chord-length sample parameters of the current piece
@@ -77,6 +84,7 @@ struct FitScratch {
     std::vector<int> dense_first;       // ... and the index of the first control point they weight
     std::vector<double> target;         // ... and the radius fitted there
     std::vector<double> lower;          // per control point: how much its radius must drop
+    std::vector<TubeSegment> segments;  // sample segments of the branch (prepare_segments)
     std::size_t work = 0;               // samples visited by solves and error scans (accumulates)
 };
 
