@@ -17,58 +17,102 @@ double dist2_xy(const SplinePoint& a, const SplinePoint& b) {
     return dx * dx + dy * dy;
 }
 
-// The spline as one polynomial per knot span in a local parameter (power basis), built from
-// evaluate_spline at degree+1 points per span (Newton form). Evaluating it costs a Horner
-// step per coordinate instead of a Cox-de Boor recursion.
+// Power-basis form of the uniform clamped B-spline basis: on span k of a (p, n) spline, the basis
+// function of control point k + j is sum_e m[4 j + e] tau^e, tau in [0, 1] across the span. It
+// depends only on (p, n), so each thread computes it once per pair (from Cox-de Boor values at
+// p + 1 points of the span, Newton form) and every spline of that shape reuses it.
+using SpanBasis = std::array<double, 16>;
+
+void newton_to_monomial(int p, const double* z, double* d, double* m) {
+    for (int j = 1; j <= p; ++j)
+        for (int i = p; i >= j; --i) d[i] = (d[i] - d[i - 1]) / (z[i] - z[i - j]);
+    m[0] = d[p];
+    for (int e = 1; e <= p; ++e) m[e] = 0.0;
+    for (int i = p - 1, deg = 0; i >= 0; --i, ++deg) {  // m = m * (tau - z[i]) + d[i]
+        for (int e = deg + 1; e >= 1; --e) m[e] = m[e - 1] - z[i] * m[e];
+        m[0] = -z[i] * m[0] + d[i];
+    }
+}
+
+const SpanBasis* span_basis(int p, int n) {
+    constexpr int kCachedCounts = 128;
+    thread_local std::array<std::vector<std::vector<SpanBasis>>, kMaxSplineDegree + 1> cache;
+    thread_local std::vector<SpanBasis> uncached;
+    std::vector<SpanBasis>* slot = &uncached;
+    if (n < kCachedCounts) {
+        auto& by_count = cache[static_cast<std::size_t>(p)];
+        if (by_count.empty()) by_count.resize(kCachedCounts);
+        slot = &by_count[static_cast<std::size_t>(n)];
+        if (!slot->empty()) return slot->data();
+    }
+    const int spans = n - p;
+    slot->assign(static_cast<std::size_t>(spans), SpanBasis{});
+    for (int k = 0; k < spans; ++k) {
+        const double a = clamped_knot(p + k, n, p), b = clamped_knot(p + k + 1, n, p);
+        double z[4], values[4][4];  // values[j][i]: basis j at z[i]
+        for (int i = 0; i <= p; ++i) {
+            z[i] = static_cast<double>(i) / p;
+            double basis[kMaxSplineDegree + 1];
+            // The span's own polynomials, also at its right end (t = b belongs to the next span).
+            clamped_basis(i == p ? b : a + z[i] * (b - a), p + k, n, p, basis);
+            for (int j = 0; j <= p; ++j) values[j][i] = basis[j];
+        }
+        for (int j = 0; j <= p; ++j) newton_to_monomial(p, z, values[j], &(*slot)[static_cast<std::size_t>(k)][4 * j]);
+    }
+    return slot->data();
+}
+
+// The spline as one polynomial per knot span in a local parameter (power basis). Evaluating it
+// costs a Horner step per coordinate instead of a Cox-de Boor recursion.
 struct SpanPolys {
     int degree = 0, n = 0;
-    std::vector<double> t0, inv;                   // per span
+    double inv_span = 0.0;                         // spans per unit of t
     std::vector<std::array<double, 12>> coef;      // per span: x, y, r coefficients (4 each)
 
     void build(int p, const float* cx, const float* cy, const float* cr, int count) {
         degree = p;
         n = count;
         const int spans = count - p;
-        t0.resize(static_cast<std::size_t>(spans));
-        inv.resize(static_cast<std::size_t>(spans));
+        inv_span = static_cast<double>(spans);
         coef.resize(static_cast<std::size_t>(spans));
-        SplinePoint last{0, 0, 0};
+        const SpanBasis* basis = span_basis(p, count);
         for (int k = 0; k < spans; ++k) {
-            const double a = clamped_knot(p + k, count, p), b = clamped_knot(p + k + 1, count, p);
-            t0[k] = a;
-            inv[k] = b > a ? 1.0 / (b - a) : 0.0;
-            double z[4], f[3][4];
+            std::array<double, 12>& c = coef[static_cast<std::size_t>(k)];
+            c.fill(0.0);
+            const double* m = basis[k].data();
             for (int j = 0; j <= p; ++j) {
-                z[j] = static_cast<double>(j) / p;
-                // A span starts where the previous one ended: same t, same point.
-                const SplinePoint q = (j == 0 && k > 0) ? last
-                                                        : evaluate_spline(p, cx, cy, cr, count, j == p ? b : a + z[j] * (b - a));
-                if (j == p) last = q;
-                f[0][j] = q.x;
-                f[1][j] = q.y;
-                f[2][j] = q.r;
-            }
-            for (int c = 0; c < 3; ++c) {
-                double* d = f[c];
-                for (int j = 1; j <= p; ++j)
-                    for (int i = p; i >= j; --i) d[i] = (d[i] - d[i - 1]) / (z[i] - z[i - j]);
-                double m[4] = {d[p], 0, 0, 0};  // Newton -> monomial, innermost first
-                int deg = 0;
-                for (int i = p - 1; i >= 0; --i) {
-                    // m = m * (tau - z[i]) + d[i]
-                    for (int e = deg + 1; e >= 1; --e) m[e] = m[e - 1] - z[i] * m[e];
-                    m[0] = -z[i] * m[0] + d[i];
-                    ++deg;
+                const double px = cx[k + j], py = cy[k + j], pr = cr[k + j];
+                for (int e = 0; e <= p; ++e) {
+                    c[e] += m[4 * j + e] * px;
+                    c[4 + e] += m[4 * j + e] * py;
+                    c[8 + e] += m[4 * j + e] * pr;
                 }
-                for (int e = 0; e <= p; ++e) coef[k][4 * c + e] = m[e];
             }
         }
     }
 
-    SplinePoint eval(double t) const {
+    // Span index and local parameter of t.
+    int locate(double t, double& tau) const {
         const int k = clamped_span(t, n, degree) - degree;
-        const double tau = (t - t0[k]) * inv[k];
-        const double* c = coef[k].data();
+        tau = t * inv_span - k;
+        return k;
+    }
+
+    // |dC/dt| in (x, y) at t.
+    double speed(double t) const {
+        double tau;
+        const double* c = coef[static_cast<std::size_t>(locate(t, tau))].data();
+        double dx = degree * c[degree], dy = degree * c[4 + degree];
+        for (int e = degree - 1; e >= 1; --e) {
+            dx = dx * tau + e * c[e];
+            dy = dy * tau + e * c[4 + e];
+        }
+        return std::sqrt(dx * dx + dy * dy) * inv_span;
+    }
+
+    SplinePoint eval(double t) const {
+        double tau;
+        const double* c = coef[static_cast<std::size_t>(locate(t, tau))].data();
         double x = c[degree], y = c[4 + degree], r = c[8 + degree];
         for (int e = degree - 1; e >= 0; --e) {
             x = x * tau + c[e];
@@ -108,12 +152,25 @@ struct Refiner {
 
     void refine(double ta, const SplinePoint& a, double tb, const SplinePoint& b, int depth) {
         if (budget == 0) return;
-        if (depth < 40 && dist2_xy(a, b) > spacing.gap2(a, b)) {
+        if (depth < 40) {
+            const double d2 = dist2_xy(a, b);
             const double tm = 0.5 * (ta + tb);
-            const SplinePoint m = eval(tm);
-            refine(ta, a, tm, m, depth + 1);
-            refine(tm, m, tb, b, depth + 1);
-            return;
+            bool split = d2 > spacing.gap2(a, b);
+            SplinePoint m{};
+            bool have = false;
+            if (!split && spacing.depth > 0.0 && d2 > 1.0) {
+                m = eval(tm);
+                have = true;
+                const double ex = m.x - 0.5 * (a.x + b.x), ey = m.y - 0.5 * (a.y + b.y);
+                split = std::abs(m.r - 0.5 * (a.r + b.r)) > spacing.depth ||
+                        ex * ex + ey * ey > spacing.depth * spacing.depth;
+            }
+            if (split) {
+                if (!have) m = eval(tm);
+                refine(ta, a, tm, m, depth + 1);
+                refine(tm, m, tb, b, depth + 1);
+                return;
+            }
         }
         out.push_back(b);
         --budget;
@@ -173,45 +230,40 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
         sample_segment(cx, cy, cr, spacing, out);
         return;
     }
-    // Arc-length parameterization from a coarse polyline (8 points per knot span).
     // Per-thread scratch (no allocation per spline); contents never outlive this call.
     thread_local SpanPolys poly;
-    thread_local std::vector<double> ct, cl;
     poly.build(degree, cx, cy, cr, n);
-    const int coarse = 8 * (n - degree) + 1;
-    ct.resize(static_cast<std::size_t>(coarse));
-    cl.resize(static_cast<std::size_t>(coarse));
-    SplinePoint q = evaluate_spline(degree, cx, cy, cr, n, 0.0);
-    const SplinePoint first = q;
-    ct[0] = 0.0;
-    cl[0] = 0.0;
-    for (int k = 1; k < coarse; ++k) {
-        ct[k] = k == coarse - 1 ? 1.0 : static_cast<double>(k) / (coarse - 1);
-        const SplinePoint p = k == coarse - 1 ? evaluate_spline(degree, cx, cy, cr, n, 1.0) : poly.eval(ct[k]);
-        cl[k] = cl[k - 1] + std::sqrt(dist2_xy(p, q));
-        q = p;
-    }
-    const double length = cl[coarse - 1];
-    int seg = 0;
-    auto t_of = [&](double target) {  // targets only increase
-        while (seg + 2 < coarse && cl[seg + 1] < target) ++seg;
-        const double span = cl[seg + 1] - cl[seg];
-        const double f = span > 0.0 ? std::clamp((target - cl[seg]) / span, 0.0, 1.0) : 0.0;
-        const double t = ct[seg] + f * (ct[seg + 1] - ct[seg]);
-        return std::isfinite(t) ? t : 1.0;
-    };
     // End points exactly as evaluate_spline gives them; interior from the span polynomials.
-    // At least 4 samples per knot span: with wide spacing (thick branches) a radius bulge
-    // inside a short span would otherwise fall between two samples.
+    const SplinePoint first = evaluate_spline(degree, cx, cy, cr, n, 0.0);
+    const SplinePoint last = evaluate_spline(degree, cx, cy, cr, n, 1.0);
     auto eval = [&](double t) { return poly.eval(t); };
-    if (length == 0.0) {  // concentric discs (all control points at one place): steps in t
-        const int steps = 4 * (n - degree);
+    const int spans = n - degree;
+    if (std::equal(cx + 1, cx + n, cx) && std::equal(cy + 1, cy + n, cy)) {
+        // Concentric discs (all control points at one place): 4 steps in t per span.
+        const int steps = 4 * spans;
         out.push_back(first);
         for (int i = 1; i < steps; ++i) out.push_back(eval(static_cast<double>(i) / steps));
-        out.push_back(q);
+        out.push_back(last);
         return;
     }
-    walk(eval, t_of, length, length / (4.0 * (n - degree)), first, q, spacing, out);
+    // Steps in t of the wanted length at the local speed (at most a span: each span gets a sample),
+    // then the refiner splits whatever came out too far apart or hides a bulge.
+    Refiner<decltype(eval)> refiner{eval, spacing, out};
+    out.push_back(first);
+    SplinePoint prev = first;
+    double t = 0.0;
+    const double max_dt = 1.0 / spans;
+    for (std::size_t i = 0; i + 1 < kMaxSamplesPerSpline; ++i) {
+        const double step = 0.9 * spacing.at(prev.r);
+        const double v = poly.speed(t);
+        const double dt = v * max_dt > step ? step / v : max_dt;
+        if (!(dt > 0.0) || t + dt >= 1.0) break;
+        const SplinePoint p = eval(t + dt);
+        refiner.refine(t, prev, t + dt, p, 0);
+        prev = p;
+        t += dt;
+    }
+    refiner.refine(t, prev, 1.0, last, 0);
 }
 
 }  // namespace
