@@ -2,6 +2,7 @@
 add_library(spt_render STATIC
   src/sample.cpp
   src/render.cpp
+  src/shape_cache.cpp
   src/interpolate.cpp
   src/overlay.cpp)
 target_include_directories(spt_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

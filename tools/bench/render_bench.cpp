@@ -1,8 +1,11 @@
 // Rendering speed on a real container: full render (best of N), the naive disc-by-disc
-// renderer once, and region re-renders after one-node edits. Usage: render_bench IN.spt [N]
+// renderer once, and region re-renders after one-node edits, both uncached (re-rasterizing
+// every node over the region) and from a shape cache (re-rasterizing only the edited node).
+// Usage: render_bench IN.spt [N]
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <vector>
 
 #include "spt/container.hpp"
 #include "spt/render.hpp"
@@ -34,6 +37,17 @@ int main(int argc, char** argv) {
     const double naive_ms = ms_since(t);
     const bool naive_equal = naive == image;
 
+    // The shape cache is built on the unedited geometry; the cached edits below replay the
+    // uncached ones from the same starting point.
+    t = Clock::now();
+    spt::ShapeCache shapes = spt::build_shape_cache(channel, w, h, options);
+    const double shape_cache_ms = ms_since(t);
+    const std::size_t shape_cache_bytes = spt::shape_cache_bytes(shapes);
+    std::size_t shape_runs = 0;
+    for (const auto& r : shapes.runs) shape_runs += r.size();
+    const std::vector<float> original_x = channel.splines.x;
+    const std::vector<std::uint16_t> original_image = image;
+
     // One-node edits: shift a node's control points by one pixel, re-render the union of its
     // old and new boxes, and check against a full render.
     const auto cache_start = Clock::now();
@@ -58,7 +72,34 @@ int main(int argc, char** argv) {
         region_max = std::max(region_max, ms);
         ++edits;
     }
-    region_equal = spt::render_channel(channel, w, h, options) == image;
+    const std::vector<std::uint16_t> edited_full = spt::render_channel(channel, w, h, options);
+    region_equal = edited_full == image;
+
+    // The same edits again from the original geometry, now with the shape cache: only the
+    // edited node is re-rasterized, the region is composited from cached runs. Same region
+    // (old and new conservative boxes) as above, so the figures compare like for like.
+    channel.splines.x = original_x;
+    image = original_image;
+    double cached_total = 0, cached_max = 0, update_total = 0;
+    int cached_edits = 0;
+    for (std::size_t k = 1; k < n && cached_edits < 50; k += std::max<std::size_t>(1, n / 50)) {
+        const auto node = std::uint32_t(k);
+        const std::uint32_t c0 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node]];
+        const std::uint32_t c1 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node + 1]];
+        if (c0 == c1) continue;
+        const spt::PixelRect before = shapes.box[node];
+        for (std::uint32_t c = c0; c < c1; ++c) channel.splines.x[c] += 1.0f;
+        t = Clock::now();
+        spt::update_shape_cache(shapes, channel, node, w, h);
+        update_total += ms_since(t);
+        spt::render_region(channel, w, h, spt::unite(before, shapes.box[node]), options, image.data(), shapes);
+        const double ms = ms_since(t);
+        cached_total += ms;
+        cached_max = std::max(cached_max, ms);
+        ++cached_edits;
+    }
+    const bool cached_equal = cached_edits == edits && spt::render_channel(channel, w, h, options) == image &&
+                              image == edited_full;
     std::cout << nlohmann::json{{"nodes", n},
                                 {"splines", channel.splines.degree.size()},
                                 {"full_render_ms", full_ms},
@@ -69,8 +110,16 @@ int main(int argc, char** argv) {
                                 {"region_edits", edits},
                                 {"region_rerender_mean_ms", edits ? region_total / edits : 0.0},
                                 {"region_rerender_max_ms", region_max},
-                                {"region_equal_full", region_equal}}
+                                {"region_equal_full", region_equal},
+                                {"shape_cache_build_ms", shape_cache_ms},
+                                {"shape_cache_bytes", shape_cache_bytes},
+                                {"shape_cache_runs", shape_runs},
+                                {"cached_region_edits", cached_edits},
+                                {"cached_region_rerender_mean_ms", cached_edits ? cached_total / cached_edits : 0.0},
+                                {"cached_region_rerender_max_ms", cached_max},
+                                {"cached_update_mean_ms", cached_edits ? update_total / cached_edits : 0.0},
+                                {"cached_region_equal_full", cached_equal}}
                      .dump()
               << "\n";
-    return naive_equal && region_equal ? 0 : 1;
+    return naive_equal && region_equal && cached_equal ? 0 : 1;
 }

@@ -10,6 +10,11 @@
 
 namespace spt::detail {
 
+// Splines [first, last) of `node` (a sub-range of its own splines), sampled and culled as
+// sample_node with a clip does: the samples of a node are those of its spline ranges in order.
+void sample_node_splines(const Splines& splines, std::uint32_t node, std::uint32_t first, std::uint32_t last,
+                         double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out);
+
 // A usable disc: finite centre and squared radius, r + 0.5 >= 0.
 inline bool disc_valid(const SplinePoint& s, double& R, double& R2) {
     R = s.r + 0.5;

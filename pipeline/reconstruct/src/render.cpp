@@ -6,6 +6,7 @@
 #include <numeric>
 #include <string>
 
+#include "paint_rules.hpp"
 #include "raster_core.hpp"
 #include "spt/errors.hpp"
 #include "spt/parallel.hpp"
@@ -18,13 +19,12 @@ std::vector<std::uint16_t> render_interpolated(const Channel& channel, int w, in
                                                const RenderOptions& options);
 }
 
-namespace {
-
-void check_image(int w, int h) {
-    if (w < 0 || h < 0) fail(kExitData, "negative image size");
-}
-
-}  // namespace
+using detail::check_channel;
+using detail::check_image;
+using detail::has_shape;
+using detail::key_level;
+using detail::level_key;
+using detail::painted;
 
 void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
                     RasterScratch& scratch, NodeMask& out, double max_spacing_px) {
@@ -95,39 +95,6 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
 }
 
 namespace {
-
-void check_channel(const Channel& ch, int w, int h) {
-    check_image(w, h);
-    const std::size_t n = ch.tree.size();
-    if (n == 0) fail(kExitData, "channel " + ch.name + " has no nodes");
-    if (ch.tree.level.size() != n) fail(kExitData, "channel " + ch.name + ": level array size mismatch");
-    if (!ch.removed.empty() && ch.removed.size() != n)
-        fail(kExitData, "channel " + ch.name + ": removed array size mismatch");
-    if (ch.has_splines && ch.splines.node_spline_offset.size() != n + 1)
-        fail(kExitData, "channel " + ch.name + ": spline offsets do not match the node count");
-}
-
-bool has_shape(const Channel& ch, std::size_t n) {
-    return ch.has_splines && ch.splines.node_spline_offset[n] != ch.splines.node_spline_offset[n + 1];
-}
-
-// Nodes that get painted (kept, in the subset, not the root, with at least one spline).
-bool painted(const Channel& ch, const RenderOptions& opt, std::size_t n) {
-    if (n == 0) return false;
-    if (!ch.removed.empty() && ch.removed[n] != 0) return false;
-    if (!opt.node_subset.empty() && (n >= opt.node_subset.size() || opt.node_subset[n] == 0)) return false;
-    return has_shape(ch, n);
-}
-
-// Order-free form of the painter's algorithm: the last painted node over a pixel is the one
-// with the highest (Max) / lowest (Min) level among those covering it; equal levels paint the
-// same value. key = 0 means "not covered", larger key = painted later.
-inline std::uint32_t level_key(TreeKind kind, std::uint16_t level) {
-    return kind == TreeKind::Max ? std::uint32_t{level} + 1u : 65536u - std::uint32_t{level};
-}
-inline std::uint16_t key_level(TreeKind kind, std::uint32_t key) {
-    return static_cast<std::uint16_t>(kind == TreeKind::Max ? key - 1u : 65536u - key);
-}
 
 // Renders `nodes` into the clip rect of `out` (row stride w).
 void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,

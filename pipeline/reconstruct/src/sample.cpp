@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "raster_core.hpp"
 #include "spt/errors.hpp"
 #include "spt/render.hpp"
 
@@ -341,7 +342,16 @@ bool spline_misses(const Splines& sp, std::uint32_t c0, std::uint32_t c1, const 
 void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, const PixelRect& clip,
                  std::vector<SplinePoint>& out) {
     check_node(sp, node);
-    for (std::uint32_t s = sp.node_spline_offset[node]; s < sp.node_spline_offset[node + 1]; ++s) {
+    detail::sample_node_splines(sp, node, sp.node_spline_offset[node], sp.node_spline_offset[node + 1],
+                                max_spacing_px, clip, out);
+}
+
+void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uint32_t first, std::uint32_t last,
+                                 double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out) {
+    check_node(sp, node);
+    if (first > last || first < sp.node_spline_offset[node] || last > sp.node_spline_offset[node + 1])
+        fail(kExitData, "node " + std::to_string(node) + ": spline range out of range");
+    for (std::uint32_t s = first; s < last; ++s) {
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
         if (spline_misses(sp, c0, c1, clip)) continue;
         const int n = static_cast<int>(c1 - c0);

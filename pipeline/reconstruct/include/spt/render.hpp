@@ -7,6 +7,7 @@
 // Every function is deterministic and independent of the thread count.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -127,6 +128,61 @@ std::vector<std::uint16_t> naive_render_channel(const Channel& channel, int w, i
 void render_region(const Channel& channel, int w, int h, PixelRect region,
                    const RenderOptions& options, std::uint16_t* image,
                    const NodeBBoxCache* cache = nullptr);
+
+// ---- Shape cache (interactive editing) ----
+//
+// Every node's rasterized shape, kept so that re-rendering a region after an edit composites
+// stored runs instead of re-sampling and re-rasterizing every node over the region. The runs
+// come from the same samples and span rasterizer as render_channel (whole-image clip), so a
+// cached render is pixel-identical to render_channel.
+//
+// The cache depends only on the geometry (splines), the image size and the sample spacing.
+// Levels, removed[], node_subset and the tree kind are read at render time: removing,
+// restoring, relevelling or filtering nodes needs no cache update, moving a node's control
+// points needs update_shape_cache. The root (node 0) is never painted, so its shape is not
+// stored (its bbox is).
+//
+// Memory (shape_cache_bytes): 12 bytes per run (one per row of a simple shape, more where a
+// row crosses the shape several times) + 56 bytes per node (two PixelRects and a vector
+// header), plus allocator overhead. The paper camera container (512x512, 4354 nodes, ~127
+// overlapping nodes per pixel on average) holds 0.50 M runs: 6.2 MB.
+
+// Pixels [x_begin, x_end) of row y (image coordinates, clipped to the image).
+struct ShapeRun {
+    std::int32_t y = 0, x_begin = 0, x_end = 0;
+};
+
+struct ShapeCache {
+    int width = 0, height = 0;                 // image size the runs are clipped to
+    double max_spacing_px = kDefaultSampleSpacing;
+    std::vector<PixelRect> box;                // per node: node_bbox (conservative)
+    std::vector<PixelRect> extent;             // per node: tight bounds of its runs (empty: none)
+    std::vector<std::vector<ShapeRun>> runs;   // per node: rows ascending, runs left to right
+};
+
+// Rasterizes every node of the channel (parallel over nodes with options.threads; the result
+// does not depend on the thread count). Uses options.max_spacing_px and options.threads only.
+ShapeCache build_shape_cache(const Channel& channel, int w, int h, const RenderOptions& options = {});
+
+// Re-rasterizes `node` after its control points changed and refreshes its bbox (a big node on
+// up to `threads` threads, 0 = all cores; same runs for any count). Returns the pixels the
+// change can affect: the union of the node's old and new run extents (a tight region for
+// render_region; pixels covered by neither shape keep their value).
+PixelRect update_shape_cache(ShapeCache& cache, const Channel& channel, std::uint32_t node, int w,
+                             int h, int threads = 0);
+
+// Heap bytes held by the cache (vector capacities included).
+std::size_t shape_cache_bytes(const ShapeCache& cache);
+
+// render_region from cached runs only: no sampling, no rasterization. The painted nodes
+// (removed[], node_subset, root floor) and their order (Max/Min, ties) are those of
+// render_channel, so the region equals render_channel's pixels. Cost ~ the cached runs meeting
+// the region (front-to-back painting, each pixel written once); regions of 64 K pixels and
+// more use options.threads. `cache` must match the channel's node count, w x h and
+// options.max_spacing_px (else spt::Error kExitData). With options.interpolate it falls back
+// to the uncached full render (interpolation is not local).
+void render_region(const Channel& channel, int w, int h, PixelRect region,
+                   const RenderOptions& options, std::uint16_t* image, const ShapeCache& cache);
 
 // The node whose union of discs covers pixel (x, y) (same discs and predicate as the renderer),
 // by one of two rules; 0 (the root) when no node covers it or the pixel is outside the image.

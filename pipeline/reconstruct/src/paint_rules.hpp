@@ -1,0 +1,51 @@
+// Internal: which nodes a channel render paints and in which order. Shared by the rasterizing
+// compositor (render.cpp) and the cached one (shape_cache.cpp) so the two cannot drift apart.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "spt/errors.hpp"
+#include "spt/render.hpp"
+
+namespace spt::detail {
+
+inline void check_image(int w, int h) {
+    if (w < 0 || h < 0) fail(kExitData, "negative image size");
+}
+
+inline void check_channel(const Channel& ch, int w, int h) {
+    check_image(w, h);
+    const std::size_t n = ch.tree.size();
+    if (n == 0) fail(kExitData, "channel " + ch.name + " has no nodes");
+    if (ch.tree.level.size() != n) fail(kExitData, "channel " + ch.name + ": level array size mismatch");
+    if (!ch.removed.empty() && ch.removed.size() != n)
+        fail(kExitData, "channel " + ch.name + ": removed array size mismatch");
+    if (ch.has_splines && ch.splines.node_spline_offset.size() != n + 1)
+        fail(kExitData, "channel " + ch.name + ": spline offsets do not match the node count");
+}
+
+inline bool has_shape(const Channel& ch, std::size_t n) {
+    return ch.has_splines && ch.splines.node_spline_offset[n] != ch.splines.node_spline_offset[n + 1];
+}
+
+// Nodes that get painted (kept, in the subset, not the root, with at least one spline).
+inline bool painted(const Channel& ch, const RenderOptions& opt, std::size_t n) {
+    if (n == 0) return false;
+    if (!ch.removed.empty() && ch.removed[n] != 0) return false;
+    if (!opt.node_subset.empty() && (n >= opt.node_subset.size() || opt.node_subset[n] == 0)) return false;
+    return has_shape(ch, n);
+}
+
+// Order-free form of the painter's algorithm: the last painted node over a pixel is the one
+// with the highest (Max) / lowest (Min) level among those covering it; equal levels paint the
+// same value. key = 0 means "not covered", larger key = painted later.
+inline std::uint32_t level_key(TreeKind kind, std::uint16_t level) {
+    return kind == TreeKind::Max ? std::uint32_t{level} + 1u : 65536u - std::uint32_t{level};
+}
+inline std::uint16_t key_level(TreeKind kind, std::uint32_t key) {
+    return static_cast<std::uint16_t>(kind == TreeKind::Max ? key - 1u : 65536u - key);
+}
+
+}  // namespace spt::detail
