@@ -133,6 +133,27 @@ TEST(SampleSpline, ConcentricDiscsKeepTheirRadiusBulge) {
     }
 }
 
+TEST(SampleSpline, RadiusBulgeInsideASpanIsSampled) {
+    // One cubic span 12 px long whose radius bulges from 2 to ~24 and back: the local gap bound
+    // alone would allow 3 samples that miss the bulge. Every dense curve disc must lie within
+    // half the largest gap (+ the scallop depth) of a single sampled disc.
+    const float x[] = {0, 4, 8, 12}, y[] = {0, 0, 0, 0}, r[] = {2, 32, 32, 2};
+    std::vector<SplinePoint> s;
+    sample_spline_discs(3, x, y, r, 4, 0.5, s);
+    ASSERT_GE(s.size(), 2u);
+    double largest_gap = 0;
+    for (std::size_t i = 1; i < s.size(); ++i)
+        largest_gap = std::max(largest_gap, std::hypot(s[i].x - s[i - 1].x, s[i].y - s[i - 1].y));
+    const double slack = 0.5 * largest_gap + kScallopDepth + 1e-9;
+    for (int k = 0; k <= 1000; ++k) {
+        const SplinePoint q = evaluate_spline(3, x, y, r, 4, k / 1000.0);
+        double best = -1e9;  // max over samples of r_s - |q - s| - r_q: >= 0 when inside one disc
+        for (const SplinePoint& p : s) best = std::max(best, p.r - std::hypot(q.x - p.x, q.y - p.y) - q.r);
+        ASSERT_GE(best, -slack) << "t = " << k / 1000.0 << ", r = " << q.r;
+    }
+    EXPECT_LE(largest_gap, 6.0);
+}
+
 TEST(SampleSpline, DegreeZeroIsItsControlPoints) {
     const float x[] = {1, 5, 9}, y[] = {2, 2, 3}, r[] = {1, 2, 3};
     std::vector<SplinePoint> s;
