@@ -516,6 +516,8 @@ struct Fitter {
                 double here = segment_gap(qx, qy, start);
                 std::size_t at = start;
                 for (const int dir : {1, -1}) {
+                    // After steps forward, the segment behind is the one just left (worse).
+                    if (dir < 0 && at != start) break;
                     for (std::size_t step = 1; step <= win; ++step) {
                         const std::size_t j = dir > 0 ? at + 1 : at - 1;
                         if ((dir > 0 && at + 1 > total - 2) || (dir < 0 && at == 0)) break;

@@ -39,6 +39,16 @@ constexpr std::array<std::uint8_t, 256> make_simple_table() {
 }
 constexpr std::array<std::uint8_t, 256> kSimple = make_simple_table();
 
+// Thinning candidates: simple and not an end point (>= 2 neighbours), in one lookup (a popcount
+// is a library call on the baseline x86-64 target).
+constexpr std::array<std::uint8_t, 256> make_thinnable_table() {
+    std::array<std::uint8_t, 256> t{};
+    for (int m = 0; m < 256; ++m)
+        t[static_cast<std::size_t>(m)] = kSimple[static_cast<std::size_t>(m)] && std::popcount(static_cast<unsigned>(m)) >= 2;
+    return t;
+}
+constexpr std::array<std::uint8_t, 256> kThinnable = make_thinnable_table();
+
 template <class T>
 void ensure_size(std::vector<T>& v, std::size_t n) {
     if (v.size() < n) v.resize(n);
@@ -219,54 +229,46 @@ void parameterize_contours(SkeletonScratch& s, const Grid& g, bool eight) {
     }
 }
 
-// EDT phase 2 (Felzenszwalb-Huttenlocher lower envelope per row), carrying the site.
+// EDT phase 2 (Felzenszwalb-Huttenlocher lower envelope per row), carrying the site. The
+// parabola of column q is (u - q)^2 + g_q^2 = u^2 - 2 u q + h_q with h_q = g_q^2 + q^2, and every
+// comparison of intersection points is done exactly in integers (cross-multiplied, denominators
+// positive): no division, and the same decisions as exact arithmetic.
 void row_pass(SkeletonScratch& s, const Grid& g) {
     const int pw = g.pw, ph = g.ph;
     const std::int32_t* cs = s.col_site.data();
     std::int32_t* site = s.site.data();
     std::int32_t* d2 = s.dist2.data();
     std::int32_t* v = s.env_col.data();
-    double* z = s.env_z.data();
-    std::int64_t* f = s.env_f.data();
+    std::int64_t* hv = s.env_f.data();
     const std::uint8_t* m = s.mask.data();
     for (int y = 1; y < ph - 1; ++y) {
         const std::int32_t base = y * pw;
-        // Skip rows with no shape pixel quickly? Rows always have valid columns if the shape is
-        // non-empty; outputs are only read at shape pixels.
         int k = -1;
         for (int x = 1; x < pw - 1; ++x) {
             const std::int32_t c = cs[base + x];
-            if (c == kNoSite) continue;
+            // A column without any site holds a sentinel: its parabola is never the lowest at a
+            // shape pixel (whose own column has sites), and its height would overflow the products.
+            if (c == kNoSite || c == kNoSiteBelow) continue;
             const std::int64_t gy = y - c;
-            const std::int64_t fx = gy * gy;
-            const std::int64_t hx = fx + static_cast<std::int64_t>(x) * x;
-            double sx = -std::numeric_limits<double>::infinity();
-            while (k >= 0) {
-                const std::int64_t vk = v[k];
-                sx = static_cast<double>(hx - (f[k] + vk * vk)) / static_cast<double>(2 * (x - vk));
-                if (sx <= z[k]) {
-                    --k;
-                    sx = -std::numeric_limits<double>::infinity();
-                } else {
-                    break;
-                }
-            }
+            const std::int64_t hx = gy * gy + static_cast<std::int64_t>(x) * x;
+            // Drop parabolas hidden by x's: its intersection with the top one lies at or left of
+            // the top one's own left boundary (the bottom parabola has none).
+            while (k >= 1 && (hx - hv[k]) * (v[k] - v[k - 1]) <= (hv[k] - hv[k - 1]) * (x - v[k])) --k;
             ++k;
             v[k] = x;
-            f[k] = fx;
-            z[k] = sx;
+            hv[k] = hx;
         }
         if (k < 0) continue;
-        z[k + 1] = std::numeric_limits<double>::infinity();
         int j = 0;
         for (int u = 1; u < pw - 1; ++u) {
-            while (z[j + 1] < u) ++j;
+            // Move on while the next parabola's left boundary lies strictly left of u.
+            while (j < k && hv[j + 1] - hv[j] < 2 * static_cast<std::int64_t>(u) * (v[j + 1] - v[j])) ++j;
             const std::int32_t i = base + u;
             if (!m[i]) continue;
             const std::int32_t vx = v[j];
-            const std::int32_t du = u - vx;
+            const std::int64_t du = u - vx;
             site[i] = cs[base + vx] * pw + vx;
-            d2[i] = static_cast<std::int32_t>(du * du + f[j]);
+            d2[i] = static_cast<std::int32_t>(du * du + hv[j] - static_cast<std::int64_t>(vx) * vx);
         }
     }
 }
@@ -349,7 +351,7 @@ void thin(SkeletonScratch& s, const Grid& g) {
             for (const std::int32_t i : s.skel_list) {
                 if (!sk[i] || sk[i + d]) continue;
                 const unsigned nm = neighbour_mask_yokoi(sk, i, g);
-                if (std::popcount(nm) >= 2 && kSimple[nm]) cand.push_back(i);
+                if (kThinnable[nm]) cand.push_back(i);
             }
             for (const std::int32_t i : cand) sk[i] = 0;
             changed |= !cand.empty();
@@ -661,7 +663,6 @@ void skeletonize_shape(const ShapeView& shape, const SkeletonParams& params, Ske
     ensure_size(s.skel, n);
     ensure_size(s.visited, n);
     ensure_size(s.env_col, static_cast<std::size_t>(g.pw) + 1);
-    ensure_size(s.env_z, static_cast<std::size_t>(g.pw) + 2);
     ensure_size(s.env_f, static_cast<std::size_t>(g.pw) + 1);
 
     std::size_t area = 0;

@@ -87,9 +87,8 @@ struct SkeletonScratch {
     std::vector<std::int32_t> col_site;    // EDT phase 1: row of the nearest site in the column
     std::vector<std::int32_t> site;        // EDT: index of the nearest boundary pixel
     std::vector<std::int32_t> dist2;       // EDT: squared distance to it
-    std::vector<std::int32_t> env_col;     // EDT phase 2 lower envelope: parabola columns
-    std::vector<double> env_z;             //   ... and their left boundaries
-    std::vector<std::int64_t> env_f;       //   ... and their heights g^2
+    std::vector<std::int32_t> env_col;     // EDT phase 2 lower envelope: parabola columns q
+    std::vector<std::int64_t> env_f;       //   ... and their g_q^2 + q^2
     std::vector<std::uint8_t> skel;        // skeleton mask (padded)
     std::vector<std::int32_t> skel_list;   // skeleton pixel indices
     std::vector<std::int32_t> stack;       // explicit DFS stack
