@@ -27,11 +27,28 @@ inline void hint_huge_pages(const void* p, std::size_t bytes) {
     if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
-// Reserves a vector's storage with huge pages hinted (before anything is written).
+// Maps the pages of [p, p + bytes) writable at once (one call instead of a page fault per 4 KiB
+// page where huge pages are not available). Only for memory about to be written in full; a
+// kernel without MADV_POPULATE_WRITE (before 5.14) just faults the pages in as before.
+inline void prefault(const void* p, std::size_t bytes) {
+#ifdef MADV_POPULATE_WRITE
+    constexpr std::uintptr_t kPage = 4096;
+    const std::uintptr_t begin = reinterpret_cast<std::uintptr_t>(p) & ~(kPage - 1);
+    const std::uintptr_t end = reinterpret_cast<std::uintptr_t>(p) + bytes;
+    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_POPULATE_WRITE);
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
+// Reserves a vector's storage with huge pages hinted and mapped (before anything is written;
+// the vector is then filled to n).
 template <class T>
 void reserve_huge(std::vector<T>& v, std::size_t n) {
     v.reserve(n);
     hint_huge_pages(v.data(), n * sizeof(T));
+    prefault(v.data(), n * sizeof(T));
 }
 
 // Uninitialized scratch array. Large ones are mapped directly, so that only the pages actually
@@ -44,7 +61,8 @@ public:
     Buffer() = default;
     // `huge`: 2 MiB-aligned with huge pages hinted (fewer page faults; written pages are
     // resident in 2 MiB steps).
-    explicit Buffer(std::size_t n, bool huge = false) {
+    // `full`: the whole array gets written, so its pages are mapped at once (prefault).
+    explicit Buffer(std::size_t n, bool huge = false, bool full = false) {
         bytes_ = std::max<std::size_t>(n, 1) * sizeof(T);
         if (bytes_ >= (std::size_t(1) << 20)) {
             constexpr std::size_t kHuge = std::size_t(1) << 21;
@@ -59,6 +77,7 @@ public:
                 hint_huge_pages(p, bytes_ - kHuge);
             }
             data_ = static_cast<T*>(p);
+            if (full) prefault(data_, n * sizeof(T));
         } else {
             base_ = ::operator new(bytes_);
             data_ = static_cast<T*>(base_);
@@ -216,7 +235,7 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
     constexpr std::uint16_t kMask = Packed ? 0xff : 0xffff;
     const std::uint16_t border_key = std::uint16_t(max_key | kFlag);
     constexpr std::uint32_t kReached = std::numeric_limits<std::uint32_t>::max();
-    Buffer<std::uint16_t> pkey(padded, true);
+    Buffer<std::uint16_t> pkey(padded, true, true);
     pixel_node.clear();
     reserve_huge(pixel_node, padded);
     pixel_node.resize(padded, 0);
