@@ -119,53 +119,81 @@ private:
     bool mapped_ = false;
 };
 
-// Stacks of pending boundary pixels per key in one array partitioned by the key histogram (a
-// pixel is in the queue at most once at a time, as a pending neighbour or parked, so key k never
-// holds more than its pixel count), with a two-level bitmap to find the lowest non-empty key
-// fast for 8- and 16-bit keys alike.
+// Stacks of pending boundary pixels per key, with a two-level bitmap to find the lowest
+// non-empty key fast for 8- and 16-bit keys alike. Each stack is a chain of fixed-size chunks
+// from one pool, recycled through a free list: memory follows the queue's largest size (the
+// flooding front), not the image, and recycled chunks are still in cache. (A pixel is in the
+// queue at most once at a time, so `total` pixels bound the chunks ever needed.)
 class BoundaryQueue {
 public:
-    BoundaryQueue(int max_key, const std::uint32_t* histogram, std::size_t total)
-        : top_(std::size_t(max_key) + 1), base_(std::size_t(max_key) + 1), entries_(total),
+    BoundaryQueue(int max_key, std::size_t total)
+        : top_(std::size_t(max_key) + 1, kNone), fill_(std::size_t(max_key) + 1, 0),
+          entries_((total / kChunk + std::size_t(max_key) + 1) * kChunk),
+          below_(total / kChunk + std::size_t(max_key) + 1),
           words_((std::size_t(max_key) + 64) / 64, 0), summary_((words_.size() + 63) / 64, 0) {
-        std::uint32_t at = 0;
-        for (std::size_t k = 0; k < top_.size(); ++k) {
-            base_[k] = top_[k] = at;
-            at += histogram[k];
-        }
+        free_.reserve(below_.size());
     }
 
     void push(std::uint16_t key, std::uint32_t entry) {
-        if (top_[key] == base_[key]) {
-            words_[key >> 6] |= 1ull << (key & 63);
-            summary_[key >> 12] |= 1ull << ((key >> 6) & 63);
+        std::uint32_t& top = top_[key];
+        std::uint32_t& fill = fill_[key];
+        if (top == kNone || fill == kChunk) {
+            if (top == kNone) {
+                words_[key >> 6] |= 1ull << (key & 63);
+                summary_[key >> 12] |= 1ull << ((key >> 6) & 63);
+            }
+            std::uint32_t chunk = fresh_;
+            if (free_.empty()) {
+                ++fresh_;
+            } else {
+                chunk = free_.back();
+                free_.pop_back();
+            }
+            below_[chunk] = top;
+            top = chunk;
+            fill = 0;
         }
-        entries_[top_[key]++] = entry;
+        entries_[std::size_t(top) * kChunk + fill++] = entry;
         ++size_;
     }
     bool empty() const { return size_ == 0; }
     // Pops an entry of the lowest key (call only when not empty). `following`: the entry below
-    // it in its bucket, likely the one popped next (to prefetch its pixel), or the popped one.
+    // it in its stack, likely the one popped next (to prefetch its pixel), or the popped one.
     std::uint32_t pop_lowest(std::uint32_t& following) {
         std::size_t s = 0;
         while (summary_[s] == 0) ++s;
         const std::size_t word = s * 64 + std::size_t(__builtin_ctzll(summary_[s]));
         const std::size_t key = word * 64 + std::size_t(__builtin_ctzll(words_[word]));
-        const std::uint32_t entry = entries_[--top_[key]];
+        const std::uint32_t top = top_[key];
+        const std::uint32_t fill = --fill_[key];
+        const std::uint32_t entry = entries_[std::size_t(top) * kChunk + fill];
         following = entry;
-        if (top_[key] != base_[key]) {
-            following = entries_[top_[key] - 1];
+        if (fill != 0) {
+            following = entries_[std::size_t(top) * kChunk + fill - 1];
         } else {
-            words_[word] &= ~(1ull << (key & 63));
-            if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
+            free_.push_back(top);
+            const std::uint32_t below = below_[top];
+            top_[key] = below;
+            if (below != kNone) {
+                fill_[key] = kChunk;
+                following = entries_[std::size_t(below) * kChunk + kChunk - 1];
+            } else {
+                words_[word] &= ~(1ull << (key & 63));
+                if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
+            }
         }
         --size_;
         return entry;
     }
 
 private:
-    std::vector<std::uint32_t> top_, base_;
-    Buffer<std::uint32_t> entries_;
+    static constexpr std::uint32_t kChunk = 128;
+    static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> top_, fill_;  // per key: top chunk (kNone: empty), entries in it
+    Buffer<std::uint32_t> entries_;          // the chunk pool (pages touched as chunks are first used)
+    std::vector<std::uint32_t> below_;       // per chunk: the next chunk down its stack
+    std::vector<std::uint32_t> free_;
+    std::uint32_t fresh_ = 0;                // chunks below this index have been used
     std::vector<std::uint64_t> words_, summary_;
     std::size_t size_ = 0;
 };
@@ -240,7 +268,6 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
     reserve_huge(pixel_node, padded);
     pixel_node.resize(padded, 0);
     std::uint32_t* pn = pixel_node.data();
-    std::vector<std::uint32_t> histogram(std::size_t(max_key) + 1, 0);
     std::fill_n(pkey.data(), pw, border_key);
     std::fill_n(pkey.data() + padded - pw, pw, border_key);
     std::fill_n(pn, pw, kReached);
@@ -255,7 +282,6 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
             for (std::uint32_t x = 0; x < width; ++x) dst[x] = std::uint16_t(max_key - src[x]);
         else
             std::copy(src, src + width, dst);
-        for (std::uint32_t x = 0; x < width; ++x) ++histogram[dst[x]];
     }
     const std::int32_t w = std::int32_t(pw);
     constexpr int kCount = Connectivity;
@@ -278,7 +304,7 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
         out.box[c.node] = {c.x0, c.y0, c.x1, c.y1};
     };
 
-    BoundaryQueue queue(max_key, histogram.data(), n);
+    BoundaryQueue queue(max_key, n);
     std::vector<Open> stack;
     stack.reserve(std::size_t(max_key) + 2);  // keys strictly increase down the stack
 
