@@ -8,9 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <future>
 #include <memory>
-#include <mutex>
 
 #include <xxhash.h>
 
@@ -27,43 +25,26 @@ void require_input_file(const std::string& path) {
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
 }
 
-// The OpenImageIO module, from lib/splinetree next to the executable's bin folder (the same
-// layout in the build tree and in an install prefix). Loading it is pure dynamic linking (~0.3 s
-// with Debian's OpenImageIO and its ~260 libraries), so it can run on another thread meanwhile.
-struct ModuleLoad {
-    const ImageBackend* backend = nullptr;
-    std::string error;
-};
-
-ModuleLoad load_module() {
-    std::error_code ec;
-    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    const std::string module = (exe.parent_path().parent_path() / "lib" / "splinetree" / "libspt_image_oiio.so").string();
-    void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr) {
-        const char* why = ::dlerror();
-        return {nullptr, std::string("cannot load the image module: ") + (why ? why : module.c_str())};
-    }
-    using Entry = const ImageBackend* (*)();
-    const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "spt_image_backend"));
-    const ImageBackend* b = entry != nullptr ? entry() : nullptr;
-    if (b == nullptr || b->abi != kImageBackendAbi) return {nullptr, module + ": not a splinetree image module of this version"};
-    return {b, {}};
-}
-
-// Started once, by preload_image_module or the first image read or write. A pending load is
-// waited for at exit (the future's destructor), so the process never ends mid-dlopen.
-std::future<ModuleLoad>& module_load() {
-    static std::once_flag started;
-    static std::future<ModuleLoad> load;
-    std::call_once(started, [] { load = std::async(std::launch::async, load_module); });
-    return load;
-}
-
+// The OpenImageIO module, loaded on first use from lib/splinetree next to the executable's
+// bin folder (the same layout in the build tree and in an install prefix).
 const ImageBackend& backend() {
-    static const ModuleLoad loaded = module_load().get();
-    if (loaded.backend == nullptr) fail(kExitIo, loaded.error);
-    return *loaded.backend;
+    static const ImageBackend* loaded = [] {
+        std::error_code ec;
+        const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+        const std::string module =
+            (exe.parent_path().parent_path() / "lib" / "splinetree" / "libspt_image_oiio.so").string();
+        void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (handle == nullptr) {
+            const char* why = ::dlerror();
+            fail(kExitIo, std::string("cannot load the image module: ") + (why ? why : module.c_str()));
+        }
+        using Entry = const ImageBackend* (*)();
+        const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "spt_image_backend"));
+        const ImageBackend* b = entry != nullptr ? entry() : nullptr;
+        if (b == nullptr || b->abi != kImageBackendAbi) fail(kExitIo, module + ": not a splinetree image module of this version");
+        return b;
+    }();
+    return *loaded;
 }
 
 int clamp_round(double v, int max_value) {
@@ -71,8 +52,6 @@ int clamp_round(double v, int max_value) {
 }
 
 }  // namespace
-
-void preload_image_module() { module_load(); }
 
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr) {
     const double half = (max_value + 1) / 2.0;

@@ -6,7 +6,6 @@
 #include "spt/cli.hpp"
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
-#include "spt/image_io.hpp"
 #include "spt/render_image.hpp"
 
 namespace {
@@ -30,7 +29,6 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             if (output.empty() && render_path.empty()) spt::fail(spt::kExitUsage, "nothing to write: give -o OUT.spt and/or --render IMAGE");
-            if (!render_path.empty()) spt::preload_image_module();  // overlaps the edit and the render
             auto start = Clock::now();
             // Every script is read and checked before the container is touched.
             std::vector<spt::edit::Script> parsed;

@@ -41,7 +41,6 @@ int main(int argc, char** argv) {
             app.add_flag("--timing", timing, "Print phase timings (decode, render, write; ms) as JSON on stderr");
         },
         [&](const spt::CommonOptions& common) {
-            spt::preload_image_module();  // links OpenImageIO while the container decodes and renders
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
             const double decode_ms = ms_since(start);

@@ -35,11 +35,6 @@ struct ImageReadOptions {
 // Throws spt::Error: 66 missing file, 65 unreadable / malformed / refused image.
 PlaneImage read_image(const std::string& path, const ImageReadOptions& options);
 
-// Starts loading the image module on a background thread, for a tool that will write an image
-// after other work (decode, edit, render): the ~0.3 s of dynamic linking then overlaps it.
-// Errors (a missing module) are reported by the first image read or write, as without it.
-void preload_image_module();
-
 // Planes (gray | Y Cb Cr, optional alpha) back to interleaved gray/RGB(A) samples at the
 // same bit depth.
 std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* channels_out);
