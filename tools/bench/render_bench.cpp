@@ -48,57 +48,60 @@ int main(int argc, char** argv) {
     const std::vector<float> original_x = channel.splines.x;
     const std::vector<std::uint16_t> original_image = image;
 
-    // One-node edits: shift a node's control points by one pixel, re-render the union of its
-    // old and new boxes, and check against a full render.
+    // One-node edits: shift 50 nodes' control points (spread over the tree) by one pixel each,
+    // re-render the union of the node's old and new boxes, and check against a full render.
+    // `edit(node)` runs after the move (the whole call is timed) and returns the time of its
+    // cache-update part.
+    struct EditTimes {
+        int edits = 0;
+        double total = 0, max = 0, update = 0;
+        double mean() const { return edits ? total / edits : 0.0; }
+    };
+    const std::size_t n = channel.tree.size();
+    const auto run_edits = [&](auto&& edit) {
+        EditTimes times;
+        for (std::size_t k = 1; k < n && times.edits < 50; k += std::max<std::size_t>(1, n / 50)) {
+            const auto node = std::uint32_t(k);
+            const std::uint32_t c0 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node]];
+            const std::uint32_t c1 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node + 1]];
+            if (c0 == c1) continue;
+            for (std::uint32_t c = c0; c < c1; ++c) channel.splines.x[c] += 1.0f;
+            const auto start = Clock::now();
+            times.update += edit(node);
+            const double ms = ms_since(start);
+            times.total += ms;
+            times.max = std::max(times.max, ms);
+            ++times.edits;
+        }
+        return times;
+    };
+
     const auto cache_start = Clock::now();
     spt::NodeBBoxCache cache = spt::build_bbox_cache(channel.splines, channel.tree.size(), w, h);
     const double cache_ms = ms_since(cache_start);
-    double region_total = 0, region_max = 0;
-    int edits = 0;
-    bool region_equal = true;
-    const std::size_t n = channel.tree.size();
-    for (std::size_t k = 1; k < n && edits < 50; k += std::max<std::size_t>(1, n / 50)) {
-        const auto node = std::uint32_t(k);
-        const std::uint32_t c0 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node]];
-        const std::uint32_t c1 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node + 1]];
-        if (c0 == c1) continue;
+    const EditTimes uncached = run_edits([&](std::uint32_t node) {
         const spt::PixelRect before = cache.box[node];
-        for (std::uint32_t c = c0; c < c1; ++c) channel.splines.x[c] += 1.0f;
-        t = Clock::now();
         spt::update_bbox_cache(cache, channel.splines, node, w, h);
         spt::render_region(channel, w, h, spt::unite(before, cache.box[node]), options, image.data(), &cache);
-        const double ms = ms_since(t);
-        region_total += ms;
-        region_max = std::max(region_max, ms);
-        ++edits;
-    }
+        return 0.0;
+    });
     const std::vector<std::uint16_t> edited_full = spt::render_channel(channel, w, h, options);
-    region_equal = edited_full == image;
+    const bool region_equal = edited_full == image;
 
     // The same edits again from the original geometry, now with the shape cache: only the
     // edited node is re-rasterized, the region is composited from cached runs. Same region
     // (old and new conservative boxes) as above, so the figures compare like for like.
     channel.splines.x = original_x;
     image = original_image;
-    double cached_total = 0, cached_max = 0, update_total = 0;
-    int cached_edits = 0;
-    for (std::size_t k = 1; k < n && cached_edits < 50; k += std::max<std::size_t>(1, n / 50)) {
-        const auto node = std::uint32_t(k);
-        const std::uint32_t c0 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node]];
-        const std::uint32_t c1 = channel.splines.spline_cp_offset[channel.splines.node_spline_offset[node + 1]];
-        if (c0 == c1) continue;
+    const EditTimes cached = run_edits([&](std::uint32_t node) {
         const spt::PixelRect before = shapes.box[node];
-        for (std::uint32_t c = c0; c < c1; ++c) channel.splines.x[c] += 1.0f;
-        t = Clock::now();
+        const auto start = Clock::now();
         spt::update_shape_cache(shapes, channel, node, w, h);
-        update_total += ms_since(t);
+        const double update_ms = ms_since(start);
         spt::render_region(channel, w, h, spt::unite(before, shapes.box[node]), options, image.data(), shapes);
-        const double ms = ms_since(t);
-        cached_total += ms;
-        cached_max = std::max(cached_max, ms);
-        ++cached_edits;
-    }
-    const bool cached_equal = cached_edits == edits && spt::render_channel(channel, w, h, options) == image &&
+        return update_ms;
+    });
+    const bool cached_equal = cached.edits == uncached.edits && spt::render_channel(channel, w, h, options) == image &&
                               image == edited_full;
     std::cout << nlohmann::json{{"nodes", n},
                                 {"splines", channel.splines.degree.size()},
@@ -107,17 +110,17 @@ int main(int argc, char** argv) {
                                 {"speedup_vs_naive", naive_ms / full_ms},
                                 {"naive_equal", naive_equal},
                                 {"bbox_cache_ms", cache_ms},
-                                {"region_edits", edits},
-                                {"region_rerender_mean_ms", edits ? region_total / edits : 0.0},
-                                {"region_rerender_max_ms", region_max},
+                                {"region_edits", uncached.edits},
+                                {"region_rerender_mean_ms", uncached.mean()},
+                                {"region_rerender_max_ms", uncached.max},
                                 {"region_equal_full", region_equal},
                                 {"shape_cache_build_ms", shape_cache_ms},
                                 {"shape_cache_bytes", shape_cache_bytes},
                                 {"shape_cache_runs", shape_runs},
-                                {"cached_region_edits", cached_edits},
-                                {"cached_region_rerender_mean_ms", cached_edits ? cached_total / cached_edits : 0.0},
-                                {"cached_region_rerender_max_ms", cached_max},
-                                {"cached_update_mean_ms", cached_edits ? update_total / cached_edits : 0.0},
+                                {"cached_region_edits", cached.edits},
+                                {"cached_region_rerender_mean_ms", cached.mean()},
+                                {"cached_region_rerender_max_ms", cached.max},
+                                {"cached_update_mean_ms", cached.edits ? cached.update / cached.edits : 0.0},
                                 {"cached_region_equal_full", cached_equal}}
                      .dump()
               << "\n";
