@@ -16,9 +16,7 @@ constexpr int kBand = kMaxSplineDegree + 1;
 // Non-zero basis functions at t of the uniform clamped spline (n control points, degree p);
 // returns the index of the first control point they multiply.
 inline int basis_at(double t, int n, int p, double* b) {
-    const int span = clamped_span(t, n, p);
-    clamped_basis(t, span, n, p, b);
-    return span - p;
+    return basis_from_polys(uniform_span_basis(p, n), t, n, p, b);
 }
 
 // Control points (x, y interleaved) of the derivative of a uniform clamped spline. The derivative
@@ -98,12 +96,12 @@ struct Projection {
 
 // Local projection of (sx, sy) onto the curve by Newton steps on |C(t) - s|^2 from t0; returns
 // the best point seen (so the distance is always that of a real curve point: an upper bound).
-template <int P>
-Projection project_p(const CurveView& c, double sx, double sy, double t0, int steps) {
+template <int P, class Eval>
+Projection project_with(const Eval& eval, double sx, double sy, double t0, int steps) {
     double t = t0;
     Projection best{t0, std::numeric_limits<double>::infinity(), 0.0};
     for (int it = 0;; ++it) {
-        const CurvePoint q = eval_xy<P>(c, t);
+        const CurvePoint q = eval(t);
         const double ex = q.x - sx, ey = q.y - sy;
         const double d2 = ex * ex + ey * ey;
         if (d2 < best.d2) best = {t, d2, q.r};
@@ -149,13 +147,82 @@ void prepare_segments(FitScratch& s) {
     }
 }
 
+// Projection by Cox-de Boor evaluation (the independent oracle of max_fit_error).
 Projection project(const CurveView& c, double sx, double sy, double t0, int steps) {
     static_assert(kMaxSplineDegree == 3);
     switch (c.p) {
-        case 0: return project_p<0>(c, sx, sy, t0, steps);
-        case 1: return project_p<1>(c, sx, sy, t0, steps);
-        case 2: return project_p<2>(c, sx, sy, t0, steps);
-        default: return project_p<3>(c, sx, sy, t0, steps);
+        case 0: return project_with<0>([&](double t) { return eval_xy<0>(c, t); }, sx, sy, t0, steps);
+        case 1: return project_with<1>([&](double t) { return eval_xy<1>(c, t); }, sx, sy, t0, steps);
+        case 2: return project_with<2>([&](double t) { return eval_xy<2>(c, t); }, sx, sy, t0, steps);
+        default: return project_with<3>([&](double t) { return eval_xy<3>(c, t); }, sx, sy, t0, steps);
+    }
+}
+
+// A trial curve as one polynomial per knot span (x, y, r; 4 coefficients each, power basis in
+// the span's local parameter), for the fitter's many projections: value and derivatives by
+// Horner steps instead of a Cox-de Boor pass each.
+struct CurvePolys {
+    int p = 0, n = 0;
+    const std::array<double, 12>* coef = nullptr;
+
+    template <int P>
+    CurvePoint eval(double t) const {
+        const int k = clamped_span(t, n, P) - P;
+        const double spans = static_cast<double>(n - P);
+        const double tau = t * spans - k;
+        const double* c = coef[k].data();
+        CurvePoint q{c[P], c[4 + P], c[8 + P], 0, 0, 0, 0};
+        for (int e = P - 1; e >= 0; --e) {
+            q.x = q.x * tau + c[e];
+            q.y = q.y * tau + c[4 + e];
+            q.r = q.r * tau + c[8 + e];
+        }
+        if constexpr (P >= 1) {
+            double dx = P * c[P], dy = P * c[4 + P];
+            for (int e = P - 1; e >= 1; --e) {
+                dx = dx * tau + e * c[e];
+                dy = dy * tau + e * c[4 + e];
+            }
+            q.dx = dx * spans;
+            q.dy = dy * spans;
+        }
+        if constexpr (P >= 2) {
+            double ddx = P * (P - 1) * c[P], ddy = P * (P - 1) * c[4 + P];
+            for (int e = P - 1; e >= 2; --e) {
+                ddx = ddx * tau + e * (e - 1) * c[e];
+                ddy = ddy * tau + e * (e - 1) * c[4 + e];
+            }
+            q.ddx = ddx * spans * spans;
+            q.ddy = ddy * spans * spans;
+        }
+        return q;
+    }
+};
+
+// Fills `coef` with the span polynomials of the spline (p, n points).
+void build_curve_polys(int p, int n, const float* cx, const float* cy, const float* cr,
+                       std::vector<std::array<double, 12>>& coef) {
+    const int spans = n - p;
+    coef.assign(static_cast<std::size_t>(spans), std::array<double, 12>{});
+    const SpanBasis* basis = uniform_span_basis(p, n);
+    for (int k = 0; k < spans; ++k) {
+        double* c = coef[static_cast<std::size_t>(k)].data();
+        const double* m = basis[k].data();
+        for (int j = 0; j <= p; ++j)
+            for (int e = 0; e <= p; ++e) {
+                c[e] += m[4 * j + e] * cx[k + j];
+                c[4 + e] += m[4 * j + e] * cy[k + j];
+                c[8 + e] += m[4 * j + e] * cr[k + j];
+            }
+    }
+}
+
+Projection project(const CurvePolys& c, double sx, double sy, double t0, int steps) {
+    switch (c.p) {
+        case 0: return project_with<0>([&](double t) { return c.eval<0>(t); }, sx, sy, t0, steps);
+        case 1: return project_with<1>([&](double t) { return c.eval<1>(t); }, sx, sy, t0, steps);
+        case 2: return project_with<2>([&](double t) { return c.eval<2>(t); }, sx, sy, t0, steps);
+        default: return project_with<3>([&](double t) { return c.eval<3>(t); }, sx, sy, t0, steps);
     }
 }
 
@@ -332,18 +399,8 @@ struct Fitter {
     FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit, bool record = false,
                      double cover = std::numeric_limits<double>::infinity()) {
         if (record) s.tp.resize(b - a + 1);
-        CurveView c;
-        c.p = p;
-        c.n = ncp;
-        c.cx = s.cx.data();
-        c.cy = s.cy.data();
-        c.cr = s.cr.data();
-        s.d1.resize(2 * static_cast<std::size_t>(std::max(ncp - 1, 1)));
-        s.d2.resize(2 * static_cast<std::size_t>(std::max(ncp - 2, 1)));
-        if (p >= 1) derivative_points(s.cx.data(), s.cy.data(), 1, ncp, p, s.d1.data());
-        if (p >= 2) derivative_points(s.d1.data(), s.d1.data() + 1, 2, ncp - 1, p - 1, s.d2.data());
-        c.d1 = s.d1.data();
-        c.d2 = s.d2.data();
+        build_curve_polys(p, ncp, s.cx.data(), s.cy.data(), s.cr.data(), s.curve_polys);
+        const CurvePolys c{p, ncp, s.curve_polys.data()};
         FitStats st;
         const double tol2 = prm.tolerance_px * prm.tolerance_px;
         double worst2 = 0.0;

@@ -18,51 +18,6 @@ double dist2_xy(const SplinePoint& a, const SplinePoint& b) {
     return dx * dx + dy * dy;
 }
 
-// Power-basis form of the uniform clamped B-spline basis: on span k of a (p, n) spline, the basis
-// function of control point k + j is sum_e m[4 j + e] tau^e, tau in [0, 1] across the span. It
-// depends only on (p, n), so each thread computes it once per pair (from Cox-de Boor values at
-// p + 1 points of the span, Newton form) and every spline of that shape reuses it.
-using SpanBasis = std::array<double, 16>;
-
-void newton_to_monomial(int p, const double* z, double* d, double* m) {
-    for (int j = 1; j <= p; ++j)
-        for (int i = p; i >= j; --i) d[i] = (d[i] - d[i - 1]) / (z[i] - z[i - j]);
-    m[0] = d[p];
-    for (int e = 1; e <= p; ++e) m[e] = 0.0;
-    for (int i = p - 1, deg = 0; i >= 0; --i, ++deg) {  // m = m * (tau - z[i]) + d[i]
-        for (int e = deg + 1; e >= 1; --e) m[e] = m[e - 1] - z[i] * m[e];
-        m[0] = -z[i] * m[0] + d[i];
-    }
-}
-
-const SpanBasis* span_basis(int p, int n) {
-    constexpr int kCachedCounts = 128;
-    thread_local std::array<std::vector<std::vector<SpanBasis>>, kMaxSplineDegree + 1> cache;
-    thread_local std::vector<SpanBasis> uncached;
-    std::vector<SpanBasis>* slot = &uncached;
-    if (n < kCachedCounts) {
-        auto& by_count = cache[static_cast<std::size_t>(p)];
-        if (by_count.empty()) by_count.resize(kCachedCounts);
-        slot = &by_count[static_cast<std::size_t>(n)];
-        if (!slot->empty()) return slot->data();
-    }
-    const int spans = n - p;
-    slot->assign(static_cast<std::size_t>(spans), SpanBasis{});
-    for (int k = 0; k < spans; ++k) {
-        const double a = clamped_knot(p + k, n, p), b = clamped_knot(p + k + 1, n, p);
-        double z[4], values[4][4];  // values[j][i]: basis j at z[i]
-        for (int i = 0; i <= p; ++i) {
-            z[i] = static_cast<double>(i) / p;
-            double basis[kMaxSplineDegree + 1];
-            // The span's own polynomials, also at its right end (t = b belongs to the next span).
-            clamped_basis(i == p ? b : a + z[i] * (b - a), p + k, n, p, basis);
-            for (int j = 0; j <= p; ++j) values[j][i] = basis[j];
-        }
-        for (int j = 0; j <= p; ++j) newton_to_monomial(p, z, values[j], &(*slot)[static_cast<std::size_t>(k)][4 * j]);
-    }
-    return slot->data();
-}
-
 // The spline as one polynomial per knot span in a local parameter (power basis). Evaluating it
 // costs a Horner step per coordinate instead of a Cox-de Boor recursion.
 struct SpanPolys {
@@ -76,7 +31,7 @@ struct SpanPolys {
         const int spans = count - p;
         inv_span = static_cast<double>(spans);
         coef.resize(static_cast<std::size_t>(spans));
-        const SpanBasis* basis = span_basis(p, count);
+        const SpanBasis* basis = uniform_span_basis(p, count);
         for (int k = 0; k < spans; ++k) {
             std::array<double, 12>& c = coef[static_cast<std::size_t>(k)];
             c.fill(0.0);

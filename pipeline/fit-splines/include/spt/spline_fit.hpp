@@ -24,6 +24,7 @@
 // disc at its nearest point) and no disc of positive radius sticks out by more than the allowance.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -78,7 +79,7 @@ struct FitScratch {
     std::vector<double> bx, by, br;     // right-hand sides / solutions
     std::vector<float> cx, cy, cr;      // control points of the current trial
     std::vector<float> kx, ky, kr;      // control points of the best accepted trial
-    std::vector<double> d1, d2;         // derivative control points (x, y interleaved)
+    std::vector<std::array<double, 12>> curve_polys;  // the trial as span polynomials (x, y, r)
     std::vector<double> gap;            // dense curve points: tube gap min(|C - P| - rho) ...
     std::vector<double> dense_basis;    // ... their basis functions (degree + 1 each) ...
     std::vector<int> dense_first;       // ... and the index of the first control point they weight
