@@ -120,33 +120,6 @@ Projection project_with(const Eval& eval, double sx, double sy, double t0, int s
     return best;
 }
 
-// Per sample segment, the constants of Fitter::segment_gap, computed once per branch (every trial
-// of every piece measures against the same segments). Along the unit direction (ux, uy),
-// rho(u) = r_i + slope * u; the stationary point of |Q - P(u)| - rho(u) lies shift * h beyond the
-// foot of the perpendicular (h: distance to the line), clamped to [u_min, u_max]: the segment, or
-// its end of larger radius when |slope| >= 1 (that end's disc then holds the whole tube).
-void prepare_segments(FitScratch& s) {
-    const std::size_t m = s.px.size();
-    s.segments.resize(m > 0 ? m - 1 : 0);
-    for (std::size_t i = 0; i + 1 < m; ++i) {
-        const double dx = s.px[i + 1] - s.px[i], dy = s.py[i + 1] - s.py[i], dr = s.pr[i + 1] - s.pr[i];
-        const double len2 = dx * dx + dy * dy;
-        TubeSegment& g = s.segments[i];
-        if (!(len2 > 1e-18)) {  // a point: the larger of the two discs
-            g = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, std::max(s.pr[i], s.pr[i + 1]), true};
-            continue;
-        }
-        const double len = std::sqrt(len2);
-        const double k = dr / len;
-        if (k >= 1.0)
-            g = {dx / len, dy / len, len, len, k, 0.0, 0.0, false};
-        else if (k <= -1.0)
-            g = {dx / len, dy / len, 0.0, 0.0, k, 0.0, 0.0, false};
-        else
-            g = {dx / len, dy / len, 0.0, len, k, k / std::sqrt(1.0 - k * k), 0.0, false};
-    }
-}
-
 // Projection by Cox-de Boor evaluation (the independent oracle of max_fit_error).
 Projection project(const CurveView& c, double sx, double sy, double t0, int steps) {
     static_assert(kMaxSplineDegree == 3);
@@ -199,30 +172,39 @@ struct CurvePolys {
     }
 };
 
-// Fills `coef` with the span polynomials of the spline (p, n points).
-void build_curve_polys(int p, int n, const float* cx, const float* cy, const float* cr,
-                       std::vector<std::array<double, 12>>& coef) {
-    const int spans = n - p;
-    coef.assign(static_cast<std::size_t>(spans), std::array<double, 12>{});
-    const SpanBasis* basis = uniform_span_basis(p, n);
-    for (int k = 0; k < spans; ++k) {
-        double* c = coef[static_cast<std::size_t>(k)].data();
-        const double* m = basis[k].data();
-        for (int j = 0; j <= p; ++j)
-            for (int e = 0; e <= p; ++e) {
-                c[e] += m[4 * j + e] * cx[k + j];
-                c[4 + e] += m[4 * j + e] * cy[k + j];
-                c[8 + e] += m[4 * j + e] * cr[k + j];
-            }
-    }
-}
-
 Projection project(const CurvePolys& c, double sx, double sy, double t0, int steps) {
     switch (c.p) {
         case 0: return project_with<0>([&](double t) { return c.eval<0>(t); }, sx, sy, t0, steps);
         case 1: return project_with<1>([&](double t) { return c.eval<1>(t); }, sx, sy, t0, steps);
         case 2: return project_with<2>([&](double t) { return c.eval<2>(t); }, sx, sy, t0, steps);
         default: return project_with<3>([&](double t) { return c.eval<3>(t); }, sx, sy, t0, steps);
+    }
+}
+
+// Per sample segment, the constants of Fitter::segment_gap, computed once per branch (every trial
+// of every piece measures against the same segments). Along the unit direction (ux, uy),
+// rho(u) = r_i + slope * u; the stationary point of |Q - P(u)| - rho(u) lies shift * h beyond the
+// foot of the perpendicular (h: distance to the line), clamped to [u_min, u_max]: the segment, or
+// its end of larger radius when |slope| >= 1 (that end's disc then holds the whole tube).
+void prepare_segments(FitScratch& s) {
+    const std::size_t m = s.px.size();
+    s.segments.resize(m > 0 ? m - 1 : 0);
+    for (std::size_t i = 0; i + 1 < m; ++i) {
+        const double dx = s.px[i + 1] - s.px[i], dy = s.py[i + 1] - s.py[i], dr = s.pr[i + 1] - s.pr[i];
+        const double len2 = dx * dx + dy * dy;
+        TubeSegment& g = s.segments[i];
+        if (!(len2 > 1e-18)) {  // a point: the larger of the two discs
+            g = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, std::max(s.pr[i], s.pr[i + 1]), true};
+            continue;
+        }
+        const double len = std::sqrt(len2);
+        const double k = dr / len;
+        if (k >= 1.0)
+            g = {dx / len, dy / len, len, len, k, 0.0, 0.0, false};
+        else if (k <= -1.0)
+            g = {dx / len, dy / len, 0.0, 0.0, k, 0.0, 0.0, false};
+        else
+            g = {dx / len, dy / len, 0.0, len, k, k / std::sqrt(1.0 - k * k), 0.0, false};
     }
 }
 
@@ -399,7 +381,7 @@ struct Fitter {
     FitStats measure(std::size_t a, std::size_t b, int p, int ncp, bool early_exit, bool record = false,
                      double cover = std::numeric_limits<double>::infinity()) {
         if (record) s.tp.resize(b - a + 1);
-        build_curve_polys(p, ncp, s.cx.data(), s.cy.data(), s.cr.data(), s.curve_polys);
+        span_polynomials(p, ncp, s.cx.data(), s.cy.data(), s.cr.data(), s.curve_polys);
         const CurvePolys c{p, ncp, s.curve_polys.data()};
         FitStats st;
         const double tol2 = prm.tolerance_px * prm.tolerance_px;

@@ -28,23 +28,8 @@ struct SpanPolys {
     void build(int p, const float* cx, const float* cy, const float* cr, int count) {
         degree = p;
         n = count;
-        const int spans = count - p;
-        inv_span = static_cast<double>(spans);
-        coef.resize(static_cast<std::size_t>(spans));
-        const SpanBasis* basis = uniform_span_basis(p, count);
-        for (int k = 0; k < spans; ++k) {
-            std::array<double, 12>& c = coef[static_cast<std::size_t>(k)];
-            c.fill(0.0);
-            const double* m = basis[k].data();
-            for (int j = 0; j <= p; ++j) {
-                const double px = cx[k + j], py = cy[k + j], pr = cr[k + j];
-                for (int e = 0; e <= p; ++e) {
-                    c[e] += m[4 * j + e] * px;
-                    c[4 + e] += m[4 * j + e] * py;
-                    c[8 + e] += m[4 * j + e] * pr;
-                }
-            }
-        }
+        inv_span = static_cast<double>(count - p);
+        span_polynomials(p, count, cx, cy, cr, coef);
     }
 
     // Span index and local parameter of t.
@@ -296,7 +281,6 @@ bool spline_misses(const Splines& sp, std::uint32_t c0, std::uint32_t c1, const 
 
 void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, const PixelRect& clip,
                  std::vector<SplinePoint>& out) {
-    check_node(sp, node);
     detail::sample_node_splines(sp, node, sp.node_spline_offset[node], sp.node_spline_offset[node + 1],
                                 max_spacing_px, clip, out);
 }

@@ -118,6 +118,25 @@ inline int basis_from_polys(const SpanBasis* polys, double t, int n, int p, doub
     return k;
 }
 
+// The spline (degree p, n control points) as one polynomial per knot span in the span's local
+// parameter tau in [0, 1]: coef[k] holds x, y and r coefficients (4 each, tau^0 first).
+inline void span_polynomials(int p, int n, const float* cx, const float* cy, const float* cr,
+                             std::vector<std::array<double, 12>>& coef) {
+    const int spans = n - p;
+    coef.assign(static_cast<std::size_t>(spans), std::array<double, 12>{});
+    const SpanBasis* basis = uniform_span_basis(p, n);
+    for (int k = 0; k < spans; ++k) {
+        double* c = coef[static_cast<std::size_t>(k)].data();
+        const double* m = basis[k].data();
+        for (int j = 0; j <= p; ++j)
+            for (int e = 0; e <= p; ++e) {
+                c[e] += m[4 * j + e] * cx[k + j];
+                c[4 + e] += m[4 * j + e] * cy[k + j];
+                c[8 + e] += m[4 * j + e] * cr[k + j];
+            }
+    }
+}
+
 // Point of the spline at t in [0, 1]; cx/cy/cr hold n control points.
 inline SplinePoint evaluate_spline(int degree, const float* cx, const float* cy, const float* cr,
                                    int n, double t) {
