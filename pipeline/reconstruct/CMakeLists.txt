@@ -1,6 +1,7 @@
 # Rendering library (DESIGN.md §4.4): spline-tree channel -> image, region re-render, overlays.
 add_library(spt_render STATIC
   src/sample.cpp
+  src/disc_rows.cpp
   src/render.cpp
   src/shape_cache.cpp
   src/interpolate.cpp

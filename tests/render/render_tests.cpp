@@ -15,12 +15,28 @@ using spt::test::Cp;
 
 namespace {
 
+// The scalar row kernel for the lifetime of the guard (the default is the SIMD one where the
+// CPU has it).
+struct ScalarRows {
+    ScalarRows() { use_simd_rows(false); }
+    ~ScalarRows() { use_simd_rows(true); }
+};
+
 // Compares the span rasterizer with the naive disc-by-disc reference, pixel by pixel, and
-// checks that the mask bbox is tight. Returns the covered pixel count.
+// checks that the mask bbox is tight; the scalar row kernel must give the same mask. Returns
+// the covered pixel count.
 std::size_t expect_matches_naive(const Splines& sp, std::uint32_t node, int w, int h) {
     RasterScratch scratch;
-    NodeMask mask;
+    NodeMask mask, scalar_mask;
     rasterize_node(sp, node, w, h, scratch, mask);
+    {
+        ScalarRows scalar;
+        rasterize_node(sp, node, w, h, scratch, scalar_mask);
+    }
+    EXPECT_EQ(mask.x0, scalar_mask.x0);
+    EXPECT_EQ(mask.y0, scalar_mask.y0);
+    EXPECT_EQ(mask.width, scalar_mask.width);
+    EXPECT_EQ(mask.inside, scalar_mask.inside) << "node " << node << ": the SIMD and scalar row kernels differ";
     std::vector<std::uint8_t> naive;
     naive_rasterize_node(sp, node, w, h, naive);
     std::size_t covered = 0, mismatches = 0;
@@ -245,6 +261,10 @@ TEST(RenderChannel, EqualsNaivePainter) {
         const auto fast = render_channel(ch, 96, 80);
         const auto naive = naive_render_channel(ch, 96, 80);
         EXPECT_EQ(fast, naive);
+        {
+            ScalarRows scalar;
+            EXPECT_EQ(render_channel(ch, 96, 80), naive);
+        }
         // With removed nodes and a node subset.
         ch.removed.assign(ch.tree.size(), 0);
         for (std::size_t n = 0; n < ch.tree.size(); n += 3) ch.removed[n] = 1;

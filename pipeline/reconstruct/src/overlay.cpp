@@ -44,7 +44,7 @@ void highlight_nodes(const Splines& splines, std::span<const std::uint32_t> node
     // Union of the selected shapes first, so overlapping selections blend once.
     std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
     std::vector<SplinePoint> samples;
-    std::vector<std::int32_t> diff;
+    std::vector<double> diff;
     for (std::uint32_t n : nodes) {
         samples.clear();
         sample_node(splines, n, max_spacing_px, samples);

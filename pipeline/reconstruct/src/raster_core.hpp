@@ -60,8 +60,6 @@ inline bool row_span(double x, double dy2, double R2, int lo, int hi, int& xl, i
     return true;
 }
 
-inline constexpr int kRowBlock = 64;
-
 // Fast, usually-decisive span: when both chord ends x -/+ h are farther from an integer than
 // every rounding error of h and of the predicate (both ~1e-16 * R2 / h; eps covers them with a
 // wide margin for h >= 0.01), truncation gives the exact covered range. Returns false when
@@ -93,11 +91,24 @@ struct RowSpan {
     std::int32_t j, l, r;
 };
 
-// Slack for the "already covered" test of a disc row: bounds the rounding of the chord
-// half-width sqrt(R2 - dy2) (worst near the disc's top and bottom, ~1e-8 R) and of the
-// disc predicate itself, with a wide margin. The test only ever skips work it can prove
-// redundant; undecided rows take the exact path.
-inline double cover_slack(double x, double R) { return 1e-6 * (1.0 + R) + 1e-12 * std::abs(x); }
+// One disc's rows [yl, yh] against the current spans of a bbox whose row py is index
+// py - by0 and whose columns [lo, hi] = [bx0, bx1] are stored relative to bx0 (as doubles:
+// small integers, exact).
+struct DiscRows {
+    double x, y, R2, eps, lo, hi;
+    int bx0, by0, yl, yh;
+};
+
+// The common case of every row, several rows at a time where the CPU allows (AVX2): a row
+// whose chord fast_span decides and that touches its row's current span (or finds it empty)
+// is merged into it. The other rows (undecided, disjoint from the current span) are written
+// to `special` (room for yh - yl + 1) for the exact scalar path; returns their count. Sets
+// `any` if a merged row added pixels. Reads and writes up to 3 entries past the last row of
+// cur_l / cur_r (callers pad them). Without the fast path (use_simd_rows) every row is
+// handed back.
+int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, bool& any);
+
+inline constexpr std::size_t kRowPad = 4;
 
 // Union of the sample discs within `clip`. Calls emit(y, x_begin, x_end) for every maximal
 // run of covered pixels, rows in ascending order, runs left to right. Returns false if the
@@ -109,7 +120,7 @@ inline double cover_slack(double x, double R) { return 1e-6 * (1.0 + R) + 1e-12 
 // no per-pixel work. `rows` is scratch (two ints per bbox row).
 template <class Emit>
 bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
-                 std::vector<std::int32_t>& rows, Emit&& emit) {
+                 std::vector<double>& rows, Emit&& emit) {
     if (clip.empty()) return false;
     int bx0 = clip.x1, by0 = clip.y1, bx1 = clip.x0 - 1, by1 = clip.y0 - 1;  // inclusive
     for (const SplinePoint& s : samples) {
@@ -125,22 +136,16 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     }
     if (bx1 < bx0 || by1 < by0) return false;
     const std::size_t bh = static_cast<std::size_t>(by1 - by0 + 1);
-    constexpr std::int32_t kNone = std::int32_t{1} << 30;
-    rows.resize(2 * bh);
-    std::int32_t* cur_l = rows.data();  // current span per row (empty: l > r)
-    std::int32_t* cur_r = rows.data() + bh;
-    std::fill_n(cur_l, bh, kNone);
-    std::fill_n(cur_r, bh, -kNone);
-    // The same spans as doubles (l - 1, r + 1) for the vectorized covered test.
-    thread_local std::vector<double> limits;
-    limits.resize(2 * bh);
-    double* lim_l = limits.data();
-    double* lim_r = limits.data() + bh;
-    std::fill_n(lim_l, bh, static_cast<double>(kNone));
-    std::fill_n(lim_r, bh, -static_cast<double>(kNone));
+    constexpr double kNone = 1 << 30;
+    rows.resize(2 * (bh + kRowPad));
+    double* cur_l = rows.data();  // current span per row (empty: l > r)
+    double* cur_r = rows.data() + bh + kRowPad;
+    std::fill_n(cur_l, bh + kRowPad, kNone);
+    std::fill_n(cur_r, bh + kRowPad, -kNone);
+    thread_local std::vector<std::int32_t> special;
+    special.resize(bh);
     thread_local std::vector<RowSpan> aside;
     aside.clear();
-    const double fx0 = static_cast<double>(bx0);
     bool any = false;
     auto visit = [&](const SplinePoint& s) {
         double R, R2;
@@ -148,61 +153,33 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         int yl, yh;
         if (!disc_range(s.y, R, by0, by1, yl, yh)) return;
         const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
-        const double slack = cover_slack(s.x, R);
-        const double xrel = s.x - fx0;  // only for the covered test (slack covers its rounding)
-        for (int block = yl; block <= yh; block += kRowBlock) {
-            const int m = std::min(kRowBlock, yh - block + 1);
-            const double* lo = lim_l + (block - by0);
-            const double* hi = lim_r + (block - by0);
-            // Pass 1 (branch-free, vectorizable): which rows can add pixels. A row adds nothing
-            // when every pixel it covers lies strictly inside (l - 1, r + 1) of the row's current
-            // span, tested as chord^2 < g^2 without a square root (g > slack bounds the rounding).
-            // hs[k] = chord^2 of a row that needs the exact path, else -1.
-            double hs[kRowBlock];
-            for (int k = 0; k < m; ++k) {
-                const double dy = static_cast<double>(block + k) - s.y;
-                const double h2 = R2 - dy * dy;
-                const double g = std::min(xrel - lo[k], hi[k] - xrel) - slack;
-                const bool covered = (g > slack) & (h2 < g * g);
-                hs[k] = covered ? -1.0 : h2;
+        const DiscRows d{s.x, s.y, R2, eps, static_cast<double>(bx0), static_cast<double>(bx1), bx0, by0, yl, yh};
+        const int ns = merge_disc_rows(d, cur_l, cur_r, special.data(), any);
+        // The exact path: the chord by fast_span or else row_span, merged or set aside.
+        for (int t = 0; t < ns; ++t) {
+            const int py = special[static_cast<std::size_t>(t)];
+            const double dy = static_cast<double>(py) - s.y;
+            const double dy2 = dy * dy;
+            if (dy2 > R2) continue;
+            const std::size_t j = static_cast<std::size_t>(py - by0);
+            int xl, xr;
+            if (!fast_span(s.x, std::sqrt(R2 - dy2), eps, bx0, bx1, xl, xr)) {
+                if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
+            } else if (xl > xr) {
+                continue;
             }
-            // The rows left for pass 2, compacted without branches (covered rows are the common
-            // case, and a skip branch per row mispredicts).
-            int todo[kRowBlock];
-            int nt = 0;
-            for (int k = 0; k < m; ++k) {
-                todo[nt] = k;
-                nt += hs[k] >= 0.0 ? 1 : 0;
-            }
-            // Pass 2: exact spans of the remaining rows, merged into the current spans.
-            for (int t = 0; t < nt; ++t) {
-                const int k = todo[t];
-                const int py = block + k;
-                const double dy = static_cast<double>(py) - s.y;
-                const double dy2 = dy * dy;
-                if (dy2 > R2) continue;
-                const std::size_t j = static_cast<std::size_t>(py - by0);
-                int xl, xr;
-                if (!fast_span(s.x, std::sqrt(hs[k]), eps, bx0, bx1, xl, xr)) {
-                    if (!row_span(s.x, dy2, R2, bx0, bx1, xl, xr)) continue;
-                } else if (xl > xr) {
-                    continue;
-                }
-                xl -= bx0;
-                xr -= bx0;
-                any = true;
-                std::int32_t& l = cur_l[j];
-                std::int32_t& r = cur_r[j];
-                if (xl <= r + 1 && xr >= l - 1) {
-                    l = std::min(l, xl);
-                    r = std::max(r, xr);
-                } else {
-                    if (l <= r) aside.push_back({static_cast<std::int32_t>(j), l, r});
-                    l = xl;
-                    r = xr;
-                }
-                lim_l[j] = static_cast<double>(l) - 1.0;
-                lim_r[j] = static_cast<double>(r) + 1.0;
+            const double sl = xl - bx0, sr = xr - bx0;
+            any = true;
+            double& l = cur_l[j];
+            double& r = cur_r[j];
+            if (sl <= r + 1 && sr >= l - 1) {
+                l = std::min(l, sl);
+                r = std::max(r, sr);
+            } else {
+                if (l <= r)
+                    aside.push_back({static_cast<std::int32_t>(j), static_cast<std::int32_t>(l), static_cast<std::int32_t>(r)});
+                l = sl;
+                r = sr;
             }
         }
     };
@@ -214,9 +191,16 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         visit(s);
     }
     if (!any) return false;
+    auto current = [&](std::size_t j, std::int32_t& l, std::int32_t& r) {
+        l = static_cast<std::int32_t>(cur_l[j]);
+        r = static_cast<std::int32_t>(cur_r[j]);
+        return l <= r;
+    };
     if (aside.empty()) {
-        for (std::size_t j = 0; j < bh; ++j)
-            if (cur_l[j] <= cur_r[j]) emit(by0 + static_cast<int>(j), bx0 + cur_l[j], bx0 + cur_r[j] + 1);
+        for (std::size_t j = 0; j < bh; ++j) {
+            std::int32_t l, r;
+            if (current(j, l, r)) emit(by0 + static_cast<int>(j), bx0 + l, bx0 + r + 1);
+        }
         return true;
     }
     // Rows with set-aside spans: bucket them by row (counting sort), then sort each row's few
@@ -233,11 +217,12 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         for (const RowSpan& a : aside) sorted[fill[static_cast<std::size_t>(a.j)]++] = a;
     }
     for (std::size_t j = 0; j < bh; ++j) {
-        const bool has_cur = cur_l[j] <= cur_r[j];
+        std::int32_t ql, qr;
+        const bool has_cur = current(j, ql, qr);
         RowSpan* b = sorted.data() + first[j];
         RowSpan* e = sorted.data() + first[j + 1];
         if (b == e) {
-            if (has_cur) emit(by0 + static_cast<int>(j), bx0 + cur_l[j], bx0 + cur_r[j] + 1);
+            if (has_cur) emit(by0 + static_cast<int>(j), bx0 + ql, bx0 + qr + 1);
             continue;
         }
         std::sort(b, e, [](const RowSpan& u, const RowSpan& v) { return u.l < v.l; });
@@ -252,18 +237,18 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                 r = sr;
             }
         };
-        if (!cur_done && cur_l[j] < l) {  // the current span comes first
-            std::swap(l, cur_l[j]);
-            std::swap(r, cur_r[j]);
+        if (!cur_done && ql < l) {  // the current span comes first
+            std::swap(l, ql);
+            std::swap(r, qr);
         }
         for (++b; b != e; ++b) {
-            if (!cur_done && cur_l[j] <= b->l) {
-                take(cur_l[j], cur_r[j]);
+            if (!cur_done && ql <= b->l) {
+                take(ql, qr);
                 cur_done = true;
             }
             take(b->l, b->r);
         }
-        if (!cur_done) take(cur_l[j], cur_r[j]);
+        if (!cur_done) take(ql, qr);
         emit(by0 + static_cast<int>(j), bx0 + l, bx0 + r + 1);
     }
     return true;

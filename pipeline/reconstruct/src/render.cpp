@@ -86,7 +86,7 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
     check_image(image_w, image_h);
     std::vector<std::uint8_t> mask(static_cast<std::size_t>(image_w) * static_cast<std::size_t>(image_h), 0);
     std::vector<SplinePoint> samples;
-    std::vector<std::int32_t> diff;
+    std::vector<double> diff;
     sample_node(splines, node, max_spacing_px, samples);
     detail::raster_runs(samples, PixelRect{0, 0, image_w, image_h}, diff, [&](int y, int xb, int xe) {
         std::memset(mask.data() + static_cast<std::size_t>(y) * image_w + xb, 1, static_cast<std::size_t>(xe - xb));

@@ -66,10 +66,16 @@ struct NodeMask {
     }
 };
 
+// The span rasterizer's row kernel: four disc rows at a time with AVX2 where the CPU has it
+// (the default), else one at a time. Both give the same pixels; use_simd_rows(false) forces
+// the scalar path (tests check it against the naive renderer too). Process-wide.
+void use_simd_rows(bool enabled);
+bool simd_rows_active();
+
 // Reusable buffers (one per thread).
 struct RasterScratch {
     std::vector<SplinePoint> samples;
-    std::vector<std::int32_t> rows;
+    std::vector<double> rows;  // raster_runs scratch
 };
 
 // Shape of `node` clipped to the image. Throws spt::Error(kExitData) on malformed offsets.
