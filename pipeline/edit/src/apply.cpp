@@ -20,10 +20,20 @@ using Mask = std::vector<std::uint8_t>;
 // Builds a Splines array node by node (the structural edits rebuild rather than splice).
 struct SplineBuilder {
     Splines out;
-    SplineBuilder() {
+    // Room for `like` plus the given extra control points and splines, so that the rebuild
+    // never grows (reallocates and copies) its arrays.
+    explicit SplineBuilder(const Splines& like, std::size_t extra_points = 0, std::size_t extra_splines = 0) {
+        const std::size_t points = like.x.size() + extra_points, splines = like.degree.size() + extra_splines;
+        out.x.reserve(points);
+        out.y.reserve(points);
+        out.r.reserve(points);
+        out.degree.reserve(splines);
+        out.spline_cp_offset.reserve(splines + 1);
+        out.node_spline_offset.reserve(like.node_spline_offset.size());
         out.node_spline_offset = {0};
         out.spline_cp_offset = {0};
     }
+    SplineBuilder() : SplineBuilder(Splines{}) {}
     void add_point(float x, float y, float r) {
         out.x.push_back(x);
         out.y.push_back(y);
@@ -260,7 +270,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                 case OpKind::DeletePoints: {
                     const Mask points = point_mask(ch, nodes, op.region);
                     const Splines& s = ch.splines;
-                    SplineBuilder b;
+                    SplineBuilder b(s);
                     for (std::uint32_t n = 0; n < t.size(); ++n) {
                         for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
                             bool changed = false;
@@ -329,7 +339,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                 }
                 case OpKind::AddSpline: {
                     const Splines& s = ch.splines;
-                    SplineBuilder b;
+                    SplineBuilder b(s, selected * op.points.size(), selected);
                     for (std::uint32_t n = 0; n < t.size(); ++n) {
                         for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) b.copy_spline(s, k);
                         if (nodes[n]) {
@@ -348,7 +358,11 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     const Mask points = point_mask(ch, nodes, op.region);
                     const Mask splines = spline_mask(ch.splines, points);
                     const Splines& s = ch.splines;
-                    SplineBuilder b;
+                    std::size_t copied_points = 0;
+                    if (op.kind == OpKind::Copy)
+                        for (std::size_t k = 0; k < splines.size(); ++k)
+                            if (splines[k]) copied_points += s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
+                    SplineBuilder b(s, copied_points, op.kind == OpKind::Copy ? count(splines) : 0);
                     for (std::uint32_t n = 0; n < t.size(); ++n) {
                         for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
                             const bool keep_original = !splines[k] || (op.kind == OpKind::Copy && !op.cut);

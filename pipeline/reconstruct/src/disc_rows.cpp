@@ -2,7 +2,6 @@
 #include <immintrin.h>
 
 #include <atomic>
-#include <bit>
 
 #include "raster_core.hpp"
 
@@ -63,7 +62,11 @@ __attribute__((target("avx2"))) int merge_rows_avx2(const DiscRows& d, double* c
         // Back to the caller: live rows that are undecided, or decided, non-empty and apart.
         const int back = _mm256_movemask_pd(_mm256_andnot_pd(_mm256_and_pd(done, _mm256_andnot_pd(nonempty, live)),
                                                              _mm256_andnot_pd(ok, live)));
-        for (int b = back; b != 0; b &= b - 1) special[ns++] = py + std::countr_zero(static_cast<unsigned>(b));
+        // Written without a branch: a group with rows to hand back is too irregular to predict.
+        for (int k = 0; k < 4; ++k) {
+            special[ns] = py + k;
+            ns += (back >> k) & 1;
+        }
     }
     any = any || _mm256_movemask_pd(ok_any) != 0;
     return ns;

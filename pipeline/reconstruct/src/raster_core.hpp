@@ -102,7 +102,7 @@ struct DiscRows {
 // The common case of every row, several rows at a time where the CPU allows (AVX2): a row
 // whose chord fast_span decides and that touches its row's current span (or finds it empty)
 // is merged into it. The other rows (undecided, disjoint from the current span) are written
-// to `special` (room for yh - yl + 1) for the exact scalar path; returns their count. Sets
+// to `special` (room for yh - yl + 4) for the exact scalar path; returns their count. Sets
 // `any` if a merged row added pixels. Reads and writes up to 3 entries past the last row of
 // cur_l / cur_r (callers pad them). Without the fast path (use_simd_rows) every row is
 // handed back.
@@ -143,7 +143,7 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     std::fill_n(cur_l, bh + kRowPad, kNone);
     std::fill_n(cur_r, bh + kRowPad, -kNone);
     thread_local std::vector<std::int32_t> special;
-    special.resize(bh);
+    special.resize(bh + kRowPad);
     thread_local std::vector<RowSpan> aside;
     aside.clear();
     bool any = false;
