@@ -76,9 +76,12 @@ struct Spacing {
         const double s = std::sqrt(8.0 * depth * std::max(0.0, r + 0.5));
         return s > max_px ? s : max_px;  // also max_px for a non-finite r
     }
+    // at(min r)^2, without the square root.
     double gap2(const SplinePoint& a, const SplinePoint& b) const {
-        const double s = at(std::min(a.r, b.r));
-        return s * s;
+        const double floor2 = max_px * max_px;
+        if (!(depth > 0.0)) return floor2;
+        const double s2 = 8.0 * depth * std::max(0.0, std::min(a.r, b.r) + 0.5);
+        return s2 > floor2 ? s2 : floor2;  // also the floor for a non-finite r
     }
 };
 
