@@ -15,28 +15,36 @@ using spt::test::Cp;
 
 namespace {
 
-// The scalar row kernel for the lifetime of the guard (the default is the SIMD one where the
-// CPU has it).
-struct ScalarRows {
-    ScalarRows() { use_simd_rows(false); }
-    ~ScalarRows() { use_simd_rows(true); }
+// A row kernel for the lifetime of the guard (the default is the best the CPU has).
+struct UseRowKernel {
+    explicit UseRowKernel(RowKernel k) { set_row_kernel(k); }
+    ~UseRowKernel() { set_row_kernel(best_row_kernel()); }
 };
 
+// The row kernels this CPU can run other than its default (the best one).
+std::vector<RowKernel> other_row_kernels() {
+    std::vector<RowKernel> out;
+    for (RowKernel k : {RowKernel::Scalar, RowKernel::Avx2, RowKernel::Avx512})
+        if (k < best_row_kernel()) out.push_back(k);
+    return out;
+}
+
 // Compares the span rasterizer with the naive disc-by-disc reference, pixel by pixel, and
-// checks that the mask bbox is tight; the scalar row kernel must give the same mask. Returns
+// checks that the mask bbox is tight; every other row kernel must give the same mask. Returns
 // the covered pixel count.
 std::size_t expect_matches_naive(const Splines& sp, std::uint32_t node, int w, int h) {
     RasterScratch scratch;
-    NodeMask mask, scalar_mask;
+    NodeMask mask;
     rasterize_node(sp, node, w, h, scratch, mask);
-    {
-        ScalarRows scalar;
-        rasterize_node(sp, node, w, h, scratch, scalar_mask);
+    for (RowKernel k : other_row_kernels()) {
+        UseRowKernel use(k);
+        NodeMask other;
+        rasterize_node(sp, node, w, h, scratch, other);
+        EXPECT_EQ(mask.x0, other.x0);
+        EXPECT_EQ(mask.y0, other.y0);
+        EXPECT_EQ(mask.width, other.width);
+        EXPECT_EQ(mask.inside, other.inside) << "node " << node << ": row kernel " << int(k) << " differs";
     }
-    EXPECT_EQ(mask.x0, scalar_mask.x0);
-    EXPECT_EQ(mask.y0, scalar_mask.y0);
-    EXPECT_EQ(mask.width, scalar_mask.width);
-    EXPECT_EQ(mask.inside, scalar_mask.inside) << "node " << node << ": the SIMD and scalar row kernels differ";
     std::vector<std::uint8_t> naive;
     naive_rasterize_node(sp, node, w, h, naive);
     std::size_t covered = 0, mismatches = 0;
@@ -261,9 +269,9 @@ TEST(RenderChannel, EqualsNaivePainter) {
         const auto fast = render_channel(ch, 96, 80);
         const auto naive = naive_render_channel(ch, 96, 80);
         EXPECT_EQ(fast, naive);
-        {
-            ScalarRows scalar;
-            EXPECT_EQ(render_channel(ch, 96, 80), naive);
+        for (RowKernel k : other_row_kernels()) {
+            UseRowKernel use(k);
+            EXPECT_EQ(render_channel(ch, 96, 80), naive) << "row kernel " << int(k);
         }
         // With removed nodes and a node subset.
         ch.removed.assign(ch.tree.size(), 0);

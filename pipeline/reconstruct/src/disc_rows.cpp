@@ -8,12 +8,15 @@
 namespace spt::detail {
 namespace {
 
-std::atomic<bool> g_simd_allowed{true};
-
-bool cpu_has_avx2() {
-    static const bool has = __builtin_cpu_supports("avx2") != 0;
-    return has;
+RowKernel detect_row_kernel() {
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
+        return RowKernel::Avx512;
+    if (__builtin_cpu_supports("avx2")) return RowKernel::Avx2;
+    return RowKernel::Scalar;
 }
+
+const RowKernel g_best_kernel = detect_row_kernel();
+std::atomic<RowKernel> g_kernel{g_best_kernel};
 
 // For each 4-bit mask, _mm_shuffle_epi8 indices that pack the masked 32-bit lanes to the front.
 struct PackLanes {
@@ -96,11 +99,68 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
     return ns;
 }
 
+// GCC 12's AVX-512 headers trip -Wmaybe-uninitialized on their own _mm512_undefined_pd.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// The same as merge_rows_avx2, eight rows per group with AVX-512 mask registers.
+__attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx512(const DiscRows& d, double* cur_l,
+                                                                                    double* cur_r, std::int32_t* special,
+                                                                                    bool& any) {
+    const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
+    const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
+    const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
+    const __m512d vyh = _mm512_set1_pd(d.yh);
+    const __m512d one = _mm512_set1_pd(1.0), eight = _mm512_set1_pd(8.0), zero = _mm512_setzero_pd();
+    const __m512d hmin = _mm512_set1_pd(0.01);
+    int ns = 0;
+    __mmask8 ok_any = 0;
+    int py = d.yl - ((d.yl - d.by0) & 7);
+    __m512d row = _mm512_add_pd(_mm512_set1_pd(static_cast<double>(py)), _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0));
+    __m256i rows = _mm256_add_epi32(_mm256_set1_epi32(py), _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0));
+    const __m256i eight_i = _mm256_set1_epi32(8);
+    for (; py <= d.yh; py += 8) {
+        const __m512d dy = _mm512_sub_pd(row, vy);
+        const __m512d h2 = _mm512_sub_pd(vR2, _mm512_mul_pd(dy, dy));
+        const __m512d h = _mm512_sqrt_pd(_mm512_max_pd(h2, zero));
+        const __m512d tl = _mm512_sub_pd(vx, h), tr = _mm512_add_pd(vx, h);
+        const __m512d cl = _mm512_roundscale_pd(tl, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+        const __m512d fr = _mm512_roundscale_pd(tr, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m512d off = _mm512_max_pd(_mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(cl, tl), half)),
+                                          _mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(tr, fr), half)));
+        const __mmask8 live = _mm512_cmp_pd_mask(row, vyh, _CMP_LE_OQ) & _mm512_cmp_pd_mask(h2, zero, _CMP_GE_OQ);
+        const __mmask8 decided = _mm512_cmp_pd_mask(h, hmin, _CMP_GE_OQ) & _mm512_cmp_pd_mask(off, vhalf_eps, _CMP_LT_OQ);
+        const __m512d lc = _mm512_max_pd(cl, zero), rc = _mm512_min_pd(fr, vhi);
+        const __mmask8 nonempty = _mm512_cmp_pd_mask(lc, rc, _CMP_LE_OQ);
+        const std::size_t j = static_cast<std::size_t>(py - d.by0);
+        const __m512d l = _mm512_loadu_pd(cur_l + j), r = _mm512_loadu_pd(cur_r + j);
+        const __mmask8 joins = (_mm512_cmp_pd_mask(lc, _mm512_add_pd(r, one), _CMP_LE_OQ) &
+                                _mm512_cmp_pd_mask(rc, _mm512_sub_pd(l, one), _CMP_GE_OQ)) |
+                               _mm512_cmp_pd_mask(l, r, _CMP_GT_OQ);
+        const __mmask8 done = live & decided;
+        const __mmask8 ok = done & nonempty & joins;
+        _mm512_storeu_pd(cur_l + j, _mm512_mask_min_pd(l, ok, l, lc));
+        _mm512_storeu_pd(cur_r + j, _mm512_mask_max_pd(r, ok, r, rc));
+        ok_any |= ok;
+        const __mmask8 back = static_cast<__mmask8>(live & ~ok & ~(done & ~nonempty));
+        _mm256_mask_compressstoreu_epi32(special + ns, back, rows);
+        ns += _mm_popcnt_u32(back);
+        row = _mm512_add_pd(row, eight);
+        rows = _mm256_add_epi32(rows, eight_i);
+    }
+    any = any || ok_any != 0;
+    return ns;
+}
+#pragma GCC diagnostic pop
+
 }  // namespace
 
 int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special,
                     bool& any) {
-    if (simd_rows_active()) return merge_rows_avx2(d, cur_l, cur_r, special, any);
+    switch (row_kernel()) {
+        case RowKernel::Avx512: return merge_rows_avx512(d, cur_l, cur_r, special, any);
+        case RowKernel::Avx2: return merge_rows_avx2(d, cur_l, cur_r, special, any);
+        case RowKernel::Scalar: break;
+    }
     int ns = 0;
     for (int py = d.yl; py <= d.yh; ++py) special[ns++] = py;
     return ns;
@@ -110,7 +170,10 @@ int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_
 
 namespace spt {
 
-void use_simd_rows(bool enabled) { detail::g_simd_allowed.store(enabled, std::memory_order_relaxed); }
-bool simd_rows_active() { return detail::g_simd_allowed.load(std::memory_order_relaxed) && detail::cpu_has_avx2(); }
+RowKernel best_row_kernel() { return detail::g_best_kernel; }
+void set_row_kernel(RowKernel kernel) {
+    detail::g_kernel.store(std::min(kernel, detail::g_best_kernel), std::memory_order_relaxed);
+}
+RowKernel row_kernel() { return detail::g_kernel.load(std::memory_order_relaxed); }
 
 }  // namespace spt

@@ -99,16 +99,16 @@ struct DiscRows {
     int bx0, by0, yl, yh;
 };
 
-// The common case of every row, several rows at a time where the CPU allows (AVX2): a row
+// The common case of every row, several rows at a time where the CPU allows: a row
 // whose chord fast_span decides and that touches its row's current span (or finds it empty)
 // is merged into it. The other rows (undecided, disjoint from the current span) are written
-// to `special` (room for yh - yl + 4) for the exact scalar path; returns their count. Sets
-// `any` if a merged row added pixels. Reads and writes up to 3 entries past the last row of
-// cur_l / cur_r (callers pad them). Without the fast path (use_simd_rows) every row is
-// handed back.
+// to `special` (room for yh - yl + kRowPad) for the exact scalar path; returns their count. Sets
+// `any` if a merged row added pixels. Reads and writes up to 7 entries past the last row of
+// cur_l / cur_r (callers pad them by kRowPad). With the scalar row kernel (set_row_kernel)
+// every row is handed back.
 int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, bool& any);
 
-inline constexpr std::size_t kRowPad = 4;
+inline constexpr std::size_t kRowPad = 8;
 
 // Union of the sample discs within `clip`. Calls emit(y, x_begin, x_end) for every maximal
 // run of covered pixels, rows in ascending order, runs left to right. Returns false if the

@@ -66,11 +66,14 @@ struct NodeMask {
     }
 };
 
-// The span rasterizer's row kernel: four disc rows at a time with AVX2 where the CPU has it
-// (the default), else one at a time. Both give the same pixels; use_simd_rows(false) forces
-// the scalar path (tests check it against the naive renderer too). Process-wide.
-void use_simd_rows(bool enabled);
-bool simd_rows_active();
+// The span rasterizer's row kernel: eight disc rows at a time with AVX-512, four with AVX2,
+// or one at a time; the best the CPU has is the default. All give the same pixels (tests
+// check every available one against the naive renderer). set_row_kernel (process-wide, for
+// tests and benchmarks) never selects more than the CPU has.
+enum class RowKernel { Scalar, Avx2, Avx512 };
+RowKernel best_row_kernel();
+void set_row_kernel(RowKernel kernel);
+RowKernel row_kernel();
 
 // Reusable buffers (one per thread).
 struct RasterScratch {
