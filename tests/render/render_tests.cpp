@@ -286,6 +286,49 @@ TEST(RenderChannel, EqualsNaivePainter) {
     }
 }
 
+TEST(RenderChannel, SplinesRepeatedInParentAndChildStayExact) {
+    // The painter rasterizes a spline held bit-identically by a node and its parent once, in
+    // whichever node paints later. Chains of copies (1 -> 2 -> 3), copies in two children of
+    // one node (1 -> 4, 1 -> 5), a copy repeated within a node, equal and inverted levels,
+    // removed nodes and both tree kinds must all still match the naive painter.
+    std::mt19937 rng(5);
+    const auto a = test::random_cps(rng, 3, 30, 30, 9.f, 1.f, 6.f, 3);
+    const auto b = test::random_cps(rng, 2, 50, 40, 9.f, 0.f, 4.f, 2);
+    const auto c = test::random_cps(rng, 1, 20, 50, 12.f, 2.f, 3.f, 1);
+    for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        Channel ch;
+        ch.name = "gray";
+        ch.kind = kind;
+        ch.has_splines = true;
+        ch.tree.parent = {0, 0, 1, 2, 1, 1};
+        ch.tree.level = {100, 0, 0, 0, 0, 0};
+        begin_node(ch.splines);  // root: no splines
+        begin_node(ch.splines);  // 1
+        add_spline(ch.splines, 3, a);
+        add_spline(ch.splines, 2, b);
+        add_spline(ch.splines, 1, c);
+        begin_node(ch.splines);  // 2
+        add_spline(ch.splines, 3, a);
+        add_spline(ch.splines, 3, test::random_cps(rng, 3, 40, 20, 6.f, 1.f, 3.f, 2));
+        begin_node(ch.splines);  // 3
+        add_spline(ch.splines, 3, a);
+        add_spline(ch.splines, 3, a);
+        begin_node(ch.splines);  // 4
+        add_spline(ch.splines, 2, b);
+        begin_node(ch.splines);  // 5
+        add_spline(ch.splines, 2, b);
+        add_spline(ch.splines, 1, c);
+        build_children(ch.tree);
+        const std::vector<std::uint16_t> levels = {90, 110, 110, 130, 150};
+        for (int trial = 0; trial < 200; ++trial) {
+            for (std::size_t n = 1; n < 6; ++n) ch.tree.level[n] = levels[rng() % levels.size()];
+            ch.removed.assign(6, 0);
+            for (std::size_t n = 1; n < 6; ++n) ch.removed[n] = rng() % 4 == 0;
+            ASSERT_EQ(render_channel(ch, 72, 64), naive_render_channel(ch, 72, 64)) << "trial " << trial;
+        }
+    }
+}
+
 TEST(RenderChannel, NonMonotoneLevelsStillPainterExact) {
     // Levels not consistent with the tree (e.g. after set-level edits): painter order decides,
     // a covered pixel may go below the root level.

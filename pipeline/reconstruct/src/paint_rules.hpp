@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "spt/errors.hpp"
 #include "spt/render.hpp"
@@ -47,5 +48,9 @@ inline std::uint32_t level_key(TreeKind kind, std::uint16_t level) {
 inline std::uint16_t key_level(TreeKind kind, std::uint32_t key) {
     return static_cast<std::uint16_t>(kind == TreeKind::Max ? key - 1u : 65536u - key);
 }
+
+// Per spline: 1 if the painter may skip it because a painted parent or child of its node holds
+// a bit-identical spline and is painted later (render.cpp). `paints` flags the painted nodes.
+std::vector<std::uint8_t> repeated_splines(const Channel& ch, const std::vector<std::uint8_t>& paints, int threads);
 
 }  // namespace spt::detail

@@ -2,6 +2,7 @@
 #include "spt/render.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -96,9 +97,107 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
 
 namespace {
 
+// Hash of a spline's degree and control-point bits (equal splines, equal hashes).
+std::uint64_t spline_hash(const Splines& sp, std::uint32_t s) {
+    auto mix = [](std::uint64_t h, std::uint32_t v) {
+        h = (h ^ v) * 0x9E3779B97F4A7C15ull;
+        return h ^ (h >> 29);
+    };
+    std::uint64_t h = mix(0x243F6A8885A308D3ull, sp.degree[s]);
+    for (std::uint32_t i = sp.spline_cp_offset[s]; i < sp.spline_cp_offset[s + 1]; ++i) {
+        h = mix(h, std::bit_cast<std::uint32_t>(sp.x[i]));
+        h = mix(h, std::bit_cast<std::uint32_t>(sp.y[i]));
+        h = mix(h, std::bit_cast<std::uint32_t>(sp.r[i]));
+    }
+    return h;
+}
+
+bool same_spline(const Splines& sp, std::uint32_t a, std::uint32_t b) {
+    const std::uint32_t a0 = sp.spline_cp_offset[a], b0 = sp.spline_cp_offset[b];
+    const std::uint32_t n = sp.spline_cp_offset[a + 1] - a0;
+    if (sp.degree[a] != sp.degree[b] || sp.spline_cp_offset[b + 1] - b0 != n) return false;
+    auto bits_equal = [n](const std::vector<float>& v, std::uint32_t i, std::uint32_t j) {
+        return std::memcmp(v.data() + i, v.data() + j, n * sizeof(float)) == 0;
+    };
+    return bits_equal(sp.x, a0, b0) && bits_equal(sp.y, a0, b0) && bits_equal(sp.r, a0, b0);
+}
+
+}  // namespace
+
+// A node and its parent often carry bit-identical splines (the same skeleton branch fitted the
+// same way): 43% of all splines on the paper camera container. Identical splines give
+// identical discs, and the painter keeps the highest key over a pixel, so only the copy in
+// the node that comes last in (key, index) order needs rasterizing: a copy is skipped when a
+// painted parent or child holds the same spline and comes later. Chains of skips climb that
+// order, so each group of copies keeps exactly its latest one: the image is unchanged.
+std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std::vector<std::uint8_t>& paints,
+                                                   int threads) {
+    const Splines& sp = ch.splines;
+    const std::size_t nodes = ch.tree.size();
+    std::vector<std::uint8_t> skip(sp.degree.size(), 0);
+    const NodeArrays& t = ch.tree;
+    if (!ch.has_splines || t.parent.size() != nodes || paints.size() != nodes || t.child_offset.size() != nodes + 1 ||
+        !std::is_sorted(sp.node_spline_offset.begin(), sp.node_spline_offset.end()) ||
+        !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size())
+        return skip;  // nothing to share (or node spline ranges that overlap: no skipping then)
+    // Per painted node, its splines sorted by hash.
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted(sp.degree.size());
+    parallel_for(
+        nodes, threads,
+        [&](int, std::size_t n) {
+            if (!paints[n]) return;
+            detail::check_node(sp, static_cast<std::uint32_t>(n));
+            const std::uint32_t s0 = sp.node_spline_offset[n], s1 = sp.node_spline_offset[n + 1];
+            for (std::uint32_t s = s0; s < s1; ++s) sorted[s] = {spline_hash(sp, s), s};
+            std::sort(sorted.begin() + s0, sorted.begin() + s1);
+        },
+        64);
+    auto later = [&](std::size_t a, std::size_t b) {  // a after b in painting order
+        const std::uint32_t ka = level_key(ch.kind, t.level[a]), kb = level_key(ch.kind, t.level[b]);
+        return ka != kb ? ka > kb : a > b;
+    };
+    // Flags the splines of n that node m (a painted neighbour painted later) also holds. Each
+    // node writes only its own flags, so nodes run in parallel.
+    auto skip_shared = [&](std::size_t n, std::size_t m) {
+        auto a = sorted.begin() + sp.node_spline_offset[n], ae = sorted.begin() + sp.node_spline_offset[n + 1];
+        auto b = sorted.begin() + sp.node_spline_offset[m], be = sorted.begin() + sp.node_spline_offset[m + 1];
+        while (a != ae && b != be) {
+            if (a->first < b->first) {
+                ++a;
+            } else if (b->first < a->first) {
+                ++b;
+            } else {
+                auto b_end = b;
+                while (b_end != be && b_end->first == a->first) ++b_end;
+                for (auto k = b; k != b_end && !skip[a->second]; ++k)
+                    if (same_spline(sp, a->second, k->second)) skip[a->second] = 1;
+                ++a;  // the next copy of n with this hash meets the same run of m
+            }
+        }
+    };
+    parallel_for(
+        nodes, threads,
+        [&](int, std::size_t n) {
+            if (n == 0 || !paints[n]) return;
+            const std::size_t p = t.parent[n];
+            if (p < nodes && paints[p] && later(p, n)) skip_shared(n, p);
+            for (std::uint32_t i = t.child_offset[n]; i < t.child_offset[n + 1]; ++i) {
+                const std::size_t c = t.children[i];
+                if (c < nodes && paints[c] && later(c, n)) skip_shared(n, c);
+            }
+        },
+        64);
+    return skip;
+}
+
+namespace {
+
 // Renders `nodes` into the clip rect of `out` (row stride w).
 void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
                   const RenderOptions& opt, std::uint16_t* out) {
+    std::vector<std::uint8_t> paints(ch.tree.size(), 0);
+    for (std::uint32_t n : nodes) paints[n] = 1;
+    const std::vector<std::uint8_t> skip = detail::repeated_splines(ch, paints, opt.threads);
     const std::size_t cw = static_cast<std::size_t>(clip.x1 - clip.x0);
     const std::size_t chh = static_cast<std::size_t>(clip.y1 - clip.y0);
     const std::size_t npix = cw * chh;
@@ -130,7 +229,8 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
             const std::uint32_t key = level_key(kind, ch.tree.level[n]);
             sc.samples.clear();
-            sample_node(ch.splines, n, opt.max_spacing_px, clip, sc.samples);
+            detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
+                                        opt.max_spacing_px, clip, sc.samples, skip.data());
             detail::raster_runs(sc.samples, clip, sc.rows, [&](int y, int xb, int xe) {
                 std::uint32_t* row = buf + static_cast<std::size_t>(y - clip.y0) * cw - clip.x0;
                 for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);

@@ -226,9 +226,7 @@ void sample_spline_discs(int degree, const float* cx, const float* cy, const flo
     sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, kScallopDepth}, out);
 }
 
-namespace {
-
-void check_node(const Splines& sp, std::uint32_t node) {
+void detail::check_node(const Splines& sp, std::uint32_t node) {
     if (static_cast<std::size_t>(node) + 1 >= sp.node_spline_offset.size())
         fail(kExitData, "node " + std::to_string(node) + " has no spline offset entry");
     const std::uint32_t s0 = sp.node_spline_offset[node], s1 = sp.node_spline_offset[node + 1];
@@ -242,11 +240,9 @@ void check_node(const Splines& sp, std::uint32_t node) {
     }
 }
 
-}  // namespace
-
 void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out) {
-    check_node(sp, node);
+    detail::check_node(sp, node);
     for (std::uint32_t s = sp.node_spline_offset[node]; s < sp.node_spline_offset[node + 1]; ++s) {
         const std::uint32_t c0 = sp.spline_cp_offset[s];
         const int n = static_cast<int>(sp.spline_cp_offset[s + 1] - c0);
@@ -289,11 +285,13 @@ void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, c
 }
 
 void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uint32_t first, std::uint32_t last,
-                                 double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out) {
-    check_node(sp, node);
+                                 double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out,
+                                 const std::uint8_t* skip) {
+    detail::check_node(sp, node);
     if (first > last || first < sp.node_spline_offset[node] || last > sp.node_spline_offset[node + 1])
         fail(kExitData, "node " + std::to_string(node) + ": spline range out of range");
     for (std::uint32_t s = first; s < last; ++s) {
+        if (skip != nullptr && skip[s] != 0) continue;
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
         if (spline_misses(sp, c0, c1, clip)) continue;
         const int n = static_cast<int>(c1 - c0);
@@ -315,7 +313,7 @@ PixelRect unite(const PixelRect& a, const PixelRect& b) {
 }
 
 PixelRect node_bbox(const Splines& sp, std::uint32_t node, int image_w, int image_h) {
-    check_node(sp, node);
+    detail::check_node(sp, node);
     const std::uint32_t s0 = sp.node_spline_offset[node], s1 = sp.node_spline_offset[node + 1];
     if (s0 == s1) return {};
     const std::uint32_t c0 = sp.spline_cp_offset[s0], c1 = sp.spline_cp_offset[s1];
