@@ -128,12 +128,25 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                  std::vector<double>& rows, Emit&& emit) {
     if (clip.empty()) return false;
     int bx0 = clip.x1, by0 = clip.y1, bx1 = clip.x0 - 1, by1 = clip.y0 - 1;  // inclusive
+    // The discs that can reach the clip, with their rows: the bbox is their union, so their
+    // clip rows are also their bbox rows. A repeat of the previous sample adds nothing.
+    struct Disc {
+        const SplinePoint* s;
+        double R2;
+        int yl, yh;
+    };
+    thread_local std::vector<Disc> discs;
+    discs.clear();
+    const SplinePoint* prev = nullptr;
     for (const SplinePoint& s : samples) {
+        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
+        prev = &s;
         double R, R2;
         if (!disc_valid(s, R, R2)) continue;
         int xl, xh, yl, yh;
         if (!disc_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) continue;
         if (!disc_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) continue;
+        discs.push_back({&s, R2, yl, yh});
         bx0 = std::min(bx0, xl);
         bx1 = std::max(bx1, xh);
         by0 = std::min(by0, yl);
@@ -152,13 +165,11 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     thread_local std::vector<RowSpan> aside;
     aside.clear();
     bool any = false;
-    auto visit = [&](const SplinePoint& s) {
-        double R, R2;
-        if (!disc_valid(s, R, R2)) return;
-        int yl, yh;
-        if (!disc_range(s.y, R, by0, by1, yl, yh)) return;
+    for (const Disc& disc : discs) {
+        const SplinePoint& s = *disc.s;
+        const double R2 = disc.R2;
         const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
-        const DiscRows d{s.x, s.y, R2, eps, static_cast<double>(bx0), static_cast<double>(bx1), bx0, by0, yl, yh};
+        const DiscRows d{s.x, s.y, R2, eps, static_cast<double>(bx0), static_cast<double>(bx1), bx0, by0, disc.yl, disc.yh};
         const int ns = merge_disc_rows(d, cur_l, cur_r, special.data(), any);
         // The exact path: the chord by fast_span or else row_span, merged or set aside.
         for (int t = 0; t < ns; ++t) {
@@ -187,13 +198,6 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                 r = sr;
             }
         }
-    };
-    const SplinePoint* prev = nullptr;
-    for (const SplinePoint& s : samples) {
-        // A repeat of the previous sample adds nothing.
-        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
-        prev = &s;
-        visit(s);
     }
     if (!any) return false;
     auto current = [&](std::size_t j, std::int32_t& l, std::int32_t& r) {

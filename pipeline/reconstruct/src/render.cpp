@@ -116,10 +116,12 @@ bool same_spline(const Splines& sp, std::uint32_t a, std::uint32_t b) {
     const std::uint32_t a0 = sp.spline_cp_offset[a], b0 = sp.spline_cp_offset[b];
     const std::uint32_t n = sp.spline_cp_offset[a + 1] - a0;
     if (sp.degree[a] != sp.degree[b] || sp.spline_cp_offset[b + 1] - b0 != n) return false;
-    auto bits_equal = [n](const std::vector<float>& v, std::uint32_t i, std::uint32_t j) {
-        return std::memcmp(v.data() + i, v.data() + j, n * sizeof(float)) == 0;
-    };
-    return bits_equal(sp.x, a0, b0) && bits_equal(sp.y, a0, b0) && bits_equal(sp.r, a0, b0);
+    for (std::uint32_t i = 0; i < n; ++i)  // bits, not values (-0 and NaN are not "equal" here)
+        if (std::bit_cast<std::uint32_t>(sp.x[a0 + i]) != std::bit_cast<std::uint32_t>(sp.x[b0 + i]) ||
+            std::bit_cast<std::uint32_t>(sp.y[a0 + i]) != std::bit_cast<std::uint32_t>(sp.y[b0 + i]) ||
+            std::bit_cast<std::uint32_t>(sp.r[a0 + i]) != std::bit_cast<std::uint32_t>(sp.r[b0 + i]))
+            return false;
+    return true;
 }
 
 }  // namespace
