@@ -55,14 +55,88 @@ struct SplineBuilder {
     void end_node() { out.node_spline_offset.push_back(std::uint32_t(out.degree.size())); }
 };
 
-// Per control point: 1 when its node is selected and it lies in the region.
+// The splines again, node by node: spline k unless drop[k], then its copy offset by (dx, dy)
+// if copy[k]. Empty splines are dropped and degrees clamped below the point count, as
+// SplineBuilder does. Sizes are counted first, so every array is allocated once.
+Splines rebuild_splines(const Splines& s, std::size_t nodes, const Mask& drop, const Mask& copy, float dx, float dy) {
+    std::size_t points = 0, splines = 0;
+    for (std::size_t k = 0; k < s.degree.size(); ++k) {
+        const std::size_t n = s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
+        const std::size_t copies = n == 0 ? 0 : std::size_t(drop[k] == 0) + std::size_t(copy[k] != 0);
+        points += copies * n;
+        splines += copies;
+    }
+    Splines out;
+    out.x.resize(points);
+    out.y.resize(points);
+    out.r.resize(points);
+    out.degree.resize(splines);
+    out.spline_cp_offset.resize(splines + 1);
+    out.node_spline_offset.resize(nodes + 1);
+    // Output control points come in runs that are contiguous in the input (kept splines between
+    // two changes): each run is one block copy.
+    std::size_t c = 0, m = 0, run_from = 0, run_at = 0;
+    auto flush = [&] {
+        std::copy(s.x.begin() + std::ptrdiff_t(run_from), s.x.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.x.begin() + std::ptrdiff_t(run_at));
+        std::copy(s.y.begin() + std::ptrdiff_t(run_from), s.y.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.y.begin() + std::ptrdiff_t(run_at));
+        std::copy(s.r.begin() + std::ptrdiff_t(run_from), s.r.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.r.begin() + std::ptrdiff_t(run_at));
+    };
+    auto put = [&](std::size_t k, bool shifted) {
+        const std::uint32_t a = s.spline_cp_offset[k], b = s.spline_cp_offset[k + 1];
+        if (shifted || a != run_from + (c - run_at)) {  // the run breaks here
+            flush();
+            run_from = a;
+            run_at = c;
+        }
+        c += b - a;
+        out.degree[m] = std::uint8_t(std::min<std::uint32_t>(s.degree[k], b - a - 1));
+        out.spline_cp_offset[++m] = std::uint32_t(c);
+        if (shifted) {
+            flush();
+            for (std::size_t i = run_at; i < c; ++i) {
+                out.x[i] += dx;
+                out.y[i] += dy;
+            }
+            run_from = b;
+            run_at = c;
+        }
+    };
+    for (std::size_t n = 0; n < nodes; ++n) {
+        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
+            if (s.spline_cp_offset[k + 1] == s.spline_cp_offset[k]) continue;
+            if (drop[k] == 0) put(k, false);
+            if (copy[k] != 0) put(k, true);
+        }
+        out.node_spline_offset[n + 1] = std::uint32_t(m);
+    }
+    flush();
+    return out;
+}
+
+// Per control point: 1 when its node is selected and it lies in the region. The region's kind
+// is dispatched once, not per point.
 Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
     const Splines& s = ch.splines;
     Mask m(s.x.size(), 0);
-    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
-        if (!nodes[n]) continue;
-        for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < s.spline_cp_offset[s.node_spline_offset[n + 1]]; ++i)
-            m[i] = region.contains(s.x[i], s.y[i]);
+    auto mark = [&](auto&& inside) {
+        for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+            if (!nodes[n]) continue;
+            const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
+            for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
+                m[i] = inside(double(s.x[i]), double(s.y[i]));
+        }
+    };
+    switch (region.kind) {
+        case RegionKind::Everywhere: mark([](double, double) { return true; }); break;
+        case RegionKind::Rect:
+            mark([&](double x, double y) { return x >= region.x0 && x <= region.x1 && y >= region.y0 && y <= region.y1; });
+            break;
+        case RegionKind::Circle: {
+            const double r2 = region.radius * region.radius;
+            mark([&](double x, double y) { return (x - region.cx) * (x - region.cx) + (y - region.cy) * (y - region.cy) <= r2; });
+            break;
+        }
+        case RegionKind::Polygon: mark([&](double x, double y) { return region.contains(x, y); }); break;
     }
     return m;
 }
@@ -70,8 +144,11 @@ Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
 // Per spline: 1 when any of its control points is selected.
 Mask spline_mask(const Splines& s, const Mask& points) {
     Mask m(s.degree.size(), 0);
-    for (std::size_t k = 0; k < m.size(); ++k)
-        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1] && !m[k]; ++i) m[k] = points[i];
+    for (std::size_t k = 0; k < m.size(); ++k) {
+        std::uint8_t any = 0;
+        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) any |= points[i];
+        m[k] = any;
+    }
     return m;
 }
 
@@ -355,26 +432,16 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                 }
                 case OpKind::DeleteSplines:
                 case OpKind::Copy: {
-                    const Mask points = point_mask(ch, nodes, op.region);
-                    const Mask splines = spline_mask(ch.splines, points);
+                    const Mask splines = spline_mask(ch.splines, point_mask(ch, nodes, op.region));
                     const Splines& s = ch.splines;
-                    std::size_t copied_points = 0;
-                    if (op.kind == OpKind::Copy)
-                        for (std::size_t k = 0; k < splines.size(); ++k)
-                            if (splines[k]) copied_points += s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
-                    SplineBuilder b(s, copied_points, op.kind == OpKind::Copy ? count(splines) : 0);
-                    for (std::uint32_t n = 0; n < t.size(); ++n) {
-                        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
-                            const bool keep_original = !splines[k] || (op.kind == OpKind::Copy && !op.cut);
-                            if (keep_original) b.copy_spline(s, k);
-                            if (splines[k] && op.kind == OpKind::Copy) b.copy_spline(s, k, float(op.dx), float(op.dy));
-                        }
-                        b.end_node();
-                    }
                     report.splines_touched += count(splines);
                     for (std::size_t k = 0; k < splines.size(); ++k)
                         if (splines[k]) report.points_touched += s.spline_cp_offset[k + 1] - s.spline_cp_offset[k];
-                    ch.splines = std::move(b.out);
+                    const Mask none(splines.size(), 0);
+                    if (op.kind == OpKind::DeleteSplines)
+                        ch.splines = rebuild_splines(s, t.size(), splines, none, 0.f, 0.f);
+                    else
+                        ch.splines = rebuild_splines(s, t.size(), op.cut ? splines : none, splines, float(op.dx), float(op.dy));
                     break;
                 }
                 case OpKind::Perturb: {

@@ -31,15 +31,17 @@ Extent shape_extent(const Channel& ch, std::uint32_t node) {
         return {double(t.x0[node]), double(t.y0[node]), double(t.x1[node]) - 1, double(t.y1[node]) - 1, false};
     }
     const Splines& s = ch.splines;
-    for (std::uint32_t k = s.node_spline_offset[node]; k < s.node_spline_offset[node + 1]; ++k)
-        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) {
-            const double r = double(s.r[i]) + 0.5;
-            e.x0 = std::min(e.x0, double(s.x[i]) - r);
-            e.y0 = std::min(e.y0, double(s.y[i]) - r);
-            e.x1 = std::max(e.x1, double(s.x[i]) + r);
-            e.y1 = std::max(e.y1, double(s.y[i]) + r);
-            e.empty = false;
-        }
+    // A node's control points are one contiguous range.
+    const std::uint32_t begin = s.spline_cp_offset[s.node_spline_offset[node]];
+    const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[node + 1]];
+    for (std::uint32_t i = begin; i < end; ++i) {
+        const double r = double(s.r[i]) + 0.5;
+        e.x0 = std::min(e.x0, double(s.x[i]) - r);
+        e.y0 = std::min(e.y0, double(s.y[i]) - r);
+        e.x1 = std::max(e.x1, double(s.x[i]) + r);
+        e.y1 = std::max(e.y1, double(s.y[i]) + r);
+    }
+    e.empty = end <= begin;
     return e;
 }
 
