@@ -52,14 +52,21 @@ int main(int argc, char** argv) {
             if (!output.empty()) spt::write_container(doc, output, common.threads);
             const double write_ms = ms_since(start);
 
-            start = Clock::now();
+            // The image write is timed apart: its first use loads the OpenImageIO module (with
+            // Debian's OIIO, ~260 shared libraries: ~0.33 s on a 2-core machine).
+            double render_ms = 0, image_ms = 0;
             if (!render_path.empty()) {
+                start = Clock::now();
                 spt::RenderOptions options;
                 options.threads = common.threads;
-                spt::write_document_image(render_path, doc, spt::render_document(doc, options));
+                const spt::PlaneImage planes = spt::render_document(doc, options);
+                render_ms = ms_since(start);
+                start = Clock::now();
+                spt::write_document_image(render_path, doc, planes);
+                image_ms = ms_since(start);
             }
-            const double render_ms = ms_since(start);
             if (timing)
-                std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms}}.dump() << "\n";
+                std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
+                                            {"write_image", image_ms}}.dump() << "\n";
         });
 }

@@ -2,6 +2,8 @@
 // one line "splinetree-NAME: message" on stderr with a sysexits-style exit code.
 #pragma once
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <functional>
 #include <iostream>
@@ -26,6 +28,15 @@ inline std::string version_text(const std::string& tool) {
     return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.0: reads 1.x, writes 1.0)";
 }
 
+// Freed blocks up to 64 MiB stay in the heap for the next allocation instead of going back to
+// the kernel: a stage allocates and frees arrays of the image's or the container's size many
+// times (masks per edit operation, decode and rebuild buffers), and every fresh page costs a
+// fault on first touch (~5 us in a VM). Larger blocks are mapped and returned as before.
+inline void keep_freed_memory() {
+    ::mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    ::mallopt(M_TRIM_THRESHOLD, 64 << 20);
+}
+
 // Runs a tool: `setup` declares its options on the app, `run` does the work after parsing.
 inline int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
                     const std::function<void(CLI::App&, CommonOptions&)>& setup,
@@ -46,6 +57,7 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
         std::cerr << "splinetree-" << tool << ": " << e.what() << " (see --help)\n";
         return kExitUsage;
     }
+    keep_freed_memory();
     try {
         run(common);
     } catch (const Error& e) {
