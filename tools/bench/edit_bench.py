@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """Edit speed: a 10-operation script applied to camera (paper and compact presets), then rendered.
 Prints a Markdown table: best of 5 in one process (edit_inprocess: container read, edit, render,
-PNG write), and best of 5 wall times of `splinetree edit IN SCRIPT --render OUT` (which adds the
-process start-up and loading the image module), also with the edited container written, and of
-`splinetree edit IN SCRIPT -o OUT.spt` alone (no image: a make pipeline's edit step). usage: edit_bench.py BIN_DIR"""
+PNG write), and best of 5 wall times of `splinetree edit IN SCRIPT --render OUT` (a fresh process:
+cold memory, process start-up and loading the image module), with its own --timing phases, also
+with the edited container written, and of `splinetree edit IN SCRIPT -o OUT.spt` alone (no image:
+a make pipeline's edit step). usage: edit_bench.py BIN_DIR"""
 import json
 import os
 import subprocess
@@ -28,13 +29,15 @@ SCRIPT = {"splinetree_edit": 1, "name": "ten operations", "operations": [
 
 
 def best_of(cmd, n=5):
-    best = None
+    """Best wall time (ms) of n runs, and the stderr of that run."""
+    best, err = None, ""
     for _ in range(n):
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "SPLINETREE_FSYNC": "0"})
+        r = subprocess.run(cmd, check=True, capture_output=True, text=True, env={**os.environ, "SPLINETREE_FSYNC": "0"})
         t = (time.perf_counter() - t0) * 1000
-        best = t if best is None or t < best else best
-    return best
+        if best is None or t < best:
+            best, err = t, r.stderr
+    return best, err
 
 
 for op in SCRIPT["operations"]:
@@ -44,19 +47,21 @@ with tempfile.TemporaryDirectory() as tmp:
     script = os.path.join(tmp, "ten.json")
     with open(script, "w") as f:
         json.dump(SCRIPT, f)
-    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms) | + write .spt (ms) | `edit -o .spt` only (ms) |")
+    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms), its phases | + write .spt (ms) | `edit -o .spt` only (ms) |")
     print("|---|---|---|---|---|---|---|")
     for preset in ("paper", "compact"):
         spt = os.path.join(tmp, preset + ".spt")
         subprocess.run([os.path.join(BIN, "splinetree"), "encode", CAMERA, "-o", spt, "-q", "--preset", preset], check=True)
         info = json.loads(subprocess.run([os.path.join(BIN, "splinetree"), "inspect", spt, "--json"], check=True, capture_output=True).stdout)
         ch = info["channels"][0]
-        edit = [os.path.join(BIN, "splinetree-edit"), spt, script, "--render", os.path.join(tmp, "out.png")]
-        render_only = best_of(edit)
-        with_write = best_of(edit + ["-o", os.path.join(tmp, "out.spt")])
-        spt_only = best_of([os.path.join(BIN, "splinetree-edit"), spt, script, "-o", os.path.join(tmp, "out2.spt")])
+        edit = [os.path.join(BIN, "splinetree"), "edit", spt, script, "--render", os.path.join(tmp, "out.png")]
+        render_only, err = best_of(edit + ["--timing"])
+        cold = json.loads(err.strip().splitlines()[-1])
+        with_write, _ = best_of(edit + ["-o", os.path.join(tmp, "out.spt")])
+        spt_only, _ = best_of([os.path.join(BIN, "splinetree"), "edit", spt, script, "-o", os.path.join(tmp, "out2.spt")])
         inproc = json.loads(subprocess.run([os.path.join(BIN, "edit_inprocess"), spt, script, os.path.join(tmp, "o.png"), "5"],
                                            check=True, capture_output=True).stdout)
         phases = ", ".join(f"{k} {v:.0f}" for k, v in inproc.items() if k != "total")
         print(f"| {preset} | {os.path.getsize(spt) / 1e6:.2f} MB | {ch['node_count']} / {ch['spline_count']} | "
-              f"**{inproc['total']:.0f}** ({phases}) | {render_only:.0f} | {with_write:.0f} | {spt_only:.0f} |")
+              f"**{inproc['total']:.0f}** ({phases}) | {render_only:.0f} (read {cold['read']:.0f}, edit {cold['edit']:.0f}, "
+              f"render {cold['render']:.0f}, image write with the module load {cold['write_image']:.0f}) | {with_write:.0f} | {spt_only:.0f} |")

@@ -97,19 +97,28 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
 
 namespace {
 
-// Hash of a spline's degree and control-point bits (equal splines, equal hashes).
+// Hash of a spline's degree, point count and end control points (equal splines, equal hashes;
+// same_spline settles the rest).
 std::uint64_t spline_hash(const Splines& sp, std::uint32_t s) {
     auto mix = [](std::uint64_t h, std::uint32_t v) {
         h = (h ^ v) * 0x9E3779B97F4A7C15ull;
         return h ^ (h >> 29);
     };
-    std::uint64_t h = mix(0x243F6A8885A308D3ull, sp.degree[s]);
-    for (std::uint32_t i = sp.spline_cp_offset[s]; i < sp.spline_cp_offset[s + 1]; ++i) {
+    const std::uint32_t a = sp.spline_cp_offset[s], b = sp.spline_cp_offset[s + 1];
+    std::uint64_t h = mix(0x243F6A8885A308D3ull, sp.degree[s] | (b - a) << 8);
+    if (b == a) return h;
+    for (const std::uint32_t i : {a, b - 1}) {
         h = mix(h, std::bit_cast<std::uint32_t>(sp.x[i]));
         h = mix(h, std::bit_cast<std::uint32_t>(sp.y[i]));
         h = mix(h, std::bit_cast<std::uint32_t>(sp.r[i]));
     }
     return h;
+}
+
+// row[x] = max(row[x], key) over [0, n): vectorized with AVX2 where the CPU has it (SSE2 has no
+// unsigned 32-bit max).
+__attribute__((target_clones("avx2", "default"))) void raise_to(std::uint32_t* row, int n, std::uint32_t key) {
+    for (int x = 0; x < n; ++x) row[x] = std::max(row[x], key);
 }
 
 bool same_spline(const Splines& sp, std::uint32_t a, std::uint32_t b) {
@@ -234,8 +243,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
                                         opt.max_spacing_px, clip, sc.samples, skip.data());
             detail::raster_runs(sc.samples, clip, sc.rows, [&](int y, int xb, int xe) {
-                std::uint32_t* row = buf + static_cast<std::size_t>(y - clip.y0) * cw - clip.x0;
-                for (int x = xb; x < xe; ++x) row[x] = std::max(row[x], key);
+                raise_to(buf + static_cast<std::size_t>(y - clip.y0) * cw + (xb - clip.x0), xe - xb, key);
             });
         },
         4);
