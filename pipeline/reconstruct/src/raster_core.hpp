@@ -122,7 +122,7 @@ inline constexpr std::size_t kRowPad = 8;
 // Every bbox row keeps one "current" span; a disc row overlapping or touching it extends it,
 // otherwise the current span is set aside in a list and replaced. At the end the set-aside
 // and current spans are sorted and merged per row. Cost: disc rows + spans log spans, with
-// no per-pixel work. `rows` is scratch (two ints per bbox row).
+// no per-pixel work. `rows` is scratch (two doubles per bbox row, plus padding).
 template <class Emit>
 bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                  std::vector<double>& rows, Emit&& emit) {
