@@ -77,9 +77,8 @@ Splines rebuild_splines(const Splines& s, std::size_t nodes, const Mask& drop, c
     // two changes): each run is one block copy.
     std::size_t c = 0, m = 0, run_from = 0, run_at = 0;
     auto flush = [&] {
-        std::copy(s.x.begin() + std::ptrdiff_t(run_from), s.x.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.x.begin() + std::ptrdiff_t(run_at));
-        std::copy(s.y.begin() + std::ptrdiff_t(run_from), s.y.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.y.begin() + std::ptrdiff_t(run_at));
-        std::copy(s.r.begin() + std::ptrdiff_t(run_from), s.r.begin() + std::ptrdiff_t(run_from + (c - run_at)), out.r.begin() + std::ptrdiff_t(run_at));
+        for (auto [from, to] : {std::pair{&s.x, &out.x}, {&s.y, &out.y}, {&s.r, &out.r}})
+            std::copy_n(from->begin() + std::ptrdiff_t(run_from), c - run_at, to->begin() + std::ptrdiff_t(run_at));
     };
     auto put = [&](std::size_t k, bool shifted) {
         const std::uint32_t a = s.spline_cp_offset[k], b = s.spline_cp_offset[k + 1];
@@ -113,30 +112,15 @@ Splines rebuild_splines(const Splines& s, std::size_t nodes, const Mask& drop, c
     return out;
 }
 
-// Per control point: 1 when its node is selected and it lies in the region. The region's kind
-// is dispatched once, not per point.
+// Per control point: 1 when its node is selected and it lies in the region.
 Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
     const Splines& s = ch.splines;
     Mask m(s.x.size(), 0);
-    auto mark = [&](auto&& inside) {
-        for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
-            if (!nodes[n]) continue;
-            const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
-            for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
-                m[i] = inside(double(s.x[i]), double(s.y[i]));
-        }
-    };
-    switch (region.kind) {
-        case RegionKind::Everywhere: mark([](double, double) { return true; }); break;
-        case RegionKind::Rect:
-            mark([&](double x, double y) { return x >= region.x0 && x <= region.x1 && y >= region.y0 && y <= region.y1; });
-            break;
-        case RegionKind::Circle: {
-            const double r2 = region.radius * region.radius;
-            mark([&](double x, double y) { return (x - region.cx) * (x - region.cx) + (y - region.cy) * (y - region.cy) <= r2; });
-            break;
-        }
-        case RegionKind::Polygon: mark([&](double x, double y) { return region.contains(x, y); }); break;
+    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+        if (!nodes[n]) continue;
+        const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
+        for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
+            m[i] = region.contains(s.x[i], s.y[i]);
     }
     return m;
 }

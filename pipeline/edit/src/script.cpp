@@ -393,22 +393,6 @@ Operation parse_operation(const Node& n, const std::filesystem::path& script_dir
 
 }  // namespace
 
-bool Region::contains(double x, double y) const {
-    switch (kind) {
-        case RegionKind::Everywhere: return true;
-        case RegionKind::Rect: return x >= x0 && x <= x1 && y >= y0 && y <= y1;
-        case RegionKind::Circle: return (x - cx) * (x - cx) + (y - cy) * (y - cy) <= radius * radius;
-        case RegionKind::Polygon: {
-            bool inside = false;
-            for (std::size_t i = 0, j = px.size() - 1; i < px.size(); j = i++)
-                if ((py[i] > y) != (py[j] > y) && x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i])
-                    inside = !inside;
-            return inside;
-        }
-    }
-    return false;
-}
-
 Script parse_script(const std::string& text, const std::string& file) {
     Script script;
     script.file = file;

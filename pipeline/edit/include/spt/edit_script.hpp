@@ -60,6 +60,23 @@ struct Region {
     bool contains(double x, double y) const;
 };
 
+// Inline: the local operations test every control point of the selection.
+inline bool Region::contains(double x, double y) const {
+    switch (kind) {
+        case RegionKind::Everywhere: return true;
+        case RegionKind::Rect: return x >= x0 && x <= x1 && y >= y0 && y <= y1;
+        case RegionKind::Circle: return (x - cx) * (x - cx) + (y - cy) * (y - cy) <= radius * radius;
+        case RegionKind::Polygon: {
+            bool inside = false;
+            for (std::size_t i = 0, j = px.size() - 1; i < px.size(); j = i++)
+                if ((py[i] > y) != (py[j] > y) && x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i])
+                    inside = !inside;
+            return inside;
+        }
+    }
+    return false;
+}
+
 enum class OpKind : std::uint8_t {
     // global
     Remove, Restore, RemoveSubtree, Keep, SetLevel,
