@@ -6,7 +6,7 @@ target_link_libraries(spt_splines PUBLIC spt_common_headers)
 # Stage 3: every skeleton branch -> clamped B-splines (SPLN).
 add_library(spt_fit_stage STATIC src/fit_stage.cpp)
 target_include_directories(spt_fit_stage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(spt_fit_stage PUBLIC spt_splines spt_document spt_common_headers)
+target_link_libraries(spt_fit_stage PUBLIC spt_splines spt_document spt_common_headers PRIVATE PkgConfig::XXHASH)
 add_executable(splinetree-fit-splines src/main.cpp)
 target_link_libraries(splinetree-fit-splines PRIVATE spt_fit_stage spt_format spt_common_headers)
 install(TARGETS splinetree-fit-splines RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

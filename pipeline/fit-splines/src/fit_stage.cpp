@@ -1,8 +1,11 @@
 #include "spt/fit_stage.hpp"
 
 #include <cmath>
+#include <cstring>
+#include <unordered_map>
 
-#include "spt/csr.hpp"
+#include <xxhash.h>
+
 #include "spt/errors.hpp"
 #include "spt/parallel.hpp"
 
@@ -28,6 +31,51 @@ FitParams resolve_fit_params(const FitStageParams& params, std::uint32_t width, 
     return fit;
 }
 
+namespace {
+
+std::size_t branch_total(const Skeletons& skel) {
+    return skel.branch_point_offset.empty() ? 0 : skel.branch_point_offset.size() - 1;
+}
+
+// For every branch, the first branch with the same samples (bit for bit). A node's full
+// component and its parent's often share a skeleton branch far from where they differ (on the
+// camera at the paper preset, most of them), and identical samples fit to identical splines.
+std::vector<std::uint32_t> first_identical_branch(const Skeletons& skel, int workers) {
+    const std::size_t count = branch_total(skel);
+    std::vector<std::uint64_t> hash(count);
+    parallel_for(count, workers, [&](int, std::size_t b) {
+        const std::uint32_t p0 = skel.branch_point_offset[b], p1 = skel.branch_point_offset[b + 1];
+        const std::size_t bytes = (p1 - p0) * sizeof(float);
+        XXH64_hash_t h = XXH3_64bits_withSeed(&skel.x[p0], bytes, p1 - p0);
+        h = XXH3_64bits_withSeed(&skel.y[p0], bytes, h);
+        hash[b] = XXH3_64bits_withSeed(&skel.r[p0], bytes, h);
+    });
+    const auto same = [&](std::uint32_t a, std::uint32_t b) {
+        const std::uint32_t a0 = skel.branch_point_offset[a], b0 = skel.branch_point_offset[b];
+        const std::size_t len = skel.branch_point_offset[a + 1] - a0;
+        if (len != skel.branch_point_offset[b + 1] - b0) return false;
+        const std::size_t bytes = len * sizeof(float);
+        return std::memcmp(&skel.x[a0], &skel.x[b0], bytes) == 0 && std::memcmp(&skel.y[a0], &skel.y[b0], bytes) == 0 &&
+               std::memcmp(&skel.r[a0], &skel.r[b0], bytes) == 0;
+    };
+    std::vector<std::uint32_t> first(count);
+    std::unordered_multimap<std::uint64_t, std::uint32_t> seen;
+    seen.reserve(count);
+    for (std::uint32_t b = 0; b < count; ++b) {
+        first[b] = b;
+        const auto [lo, hi] = seen.equal_range(hash[b]);
+        for (auto it = lo; it != hi; ++it)
+            if (same(it->second, b)) {
+                first[b] = it->second;
+                break;
+            }
+        if (first[b] == b) seen.emplace(hash[b], b);
+    }
+    return first;
+}
+
+}  // namespace
+
 void fit_document(Document& doc, const FitStageParams& params, int threads) {
     const FitParams fit = resolve_fit_params(params, doc.width, doc.height);
     for (Channel& channel : doc.channels) {
@@ -36,25 +84,50 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
                                 " has no skeletons: run `splinetree skeletonize` first (fit-splines needs SKEL)");
         const Skeletons& skel = channel.skeletons;
         const std::size_t n = channel.tree.size();
-        std::vector<SplineList> per_node(n);
         const int workers = resolve_threads(threads);
+        const std::vector<std::uint32_t> first_copy = first_identical_branch(skel, workers);
+        // Per node, its splines and where each of its branches' splines start in that list.
+        std::vector<SplineList> per_node(n);
+        std::vector<std::uint32_t> branch_spline_begin(branch_total(skel) + 1, 0);
         std::vector<FitScratch> scratch(static_cast<std::size_t>(workers));
         parallel_for(n, workers, [&](int w, std::size_t node) {
             for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b) {
+                branch_spline_begin[b] = std::uint32_t(per_node[node].size());
+                if (first_copy[b] != b) continue;  // fitted once, at its first copy
                 const std::uint32_t first = skel.branch_point_offset[b];
                 const std::size_t count = skel.branch_point_offset[b + 1] - first;
                 fit_branch(&skel.x[first], &skel.y[first], &skel.r[first], count, fit, scratch[std::size_t(w)],
                            per_node[node]);
             }
         });
+        // Every node's branches in order, each from the list that fitted it: the same splines
+        // (fit_branch is a pure function of the samples) as fitting every copy.
+        std::vector<std::uint32_t> branch_node(branch_total(skel));
+        for (std::size_t node = 0; node < n; ++node)
+            for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b)
+                branch_node[b] = std::uint32_t(node);
+        const auto spline_end = [&](std::uint32_t b) {
+            const std::uint32_t node = branch_node[b];
+            return b + 1 < skel.node_branch_offset[node + 1] ? branch_spline_begin[b + 1]
+                                                             : std::uint32_t(per_node[node].size());
+        };
         Splines& spl = channel.splines;
         spl = {};
         spl.node_spline_offset.assign(n + 1, 0);
         spl.spline_cp_offset.assign(1, 0);
         for (std::size_t node = 0; node < n; ++node) {
-            const SplineList& s = per_node[node];
-            spl.degree.insert(spl.degree.end(), s.degree.begin(), s.degree.end());
-            append_csr_points(s.spline_cp_offset, s.x, s.y, s.r, spl.spline_cp_offset, spl.x, spl.y, spl.r);
+            for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b) {
+                const std::uint32_t src = first_copy[b];
+                const SplineList& s = per_node[branch_node[src]];
+                for (std::uint32_t k = branch_spline_begin[src]; k < spline_end(src); ++k) {
+                    spl.degree.push_back(s.degree[k]);
+                    const std::uint32_t c0 = s.spline_cp_offset[k], c1 = s.spline_cp_offset[k + 1];
+                    spl.x.insert(spl.x.end(), s.x.begin() + c0, s.x.begin() + c1);
+                    spl.y.insert(spl.y.end(), s.y.begin() + c0, s.y.begin() + c1);
+                    spl.r.insert(spl.r.end(), s.r.begin() + c0, s.r.begin() + c1);
+                    spl.spline_cp_offset.push_back(std::uint32_t(spl.x.size()));
+                }
+            }
             spl.node_spline_offset[node + 1] = std::uint32_t(spl.degree.size());
         }
         channel.has_splines = true;
