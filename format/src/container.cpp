@@ -744,12 +744,8 @@ bool write_all(int fd, std::span<const std::uint8_t> bytes) {
 }
 }  // namespace
 
-void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes) {
-    if (path == "-") {
-        if (::isatty(STDOUT_FILENO)) fail(kExitUsage, "refusing to write binary data to a terminal (redirect stdout or give an output file)");
-        if (!write_all(STDOUT_FILENO, bytes)) fail(kExitIo, std::string("<stdout>: write error: ") + std::strerror(errno));
-        return;
-    }
+StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes) {
+    if (path == "-") fail(kExitUsage, "cannot stage stdout: give a file path");
     namespace fs = std::filesystem;
     const fs::path target(path);
     if (target.filename().empty()) fail(kExitCantCreate, path + ": not a file name");
@@ -775,16 +771,16 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
         ::unlink(tmp.c_str());
         fail(kExitIo, path + ": close failed: " + std::strerror(err));
     }
-    if (::rename(tmp.c_str(), target.c_str()) != 0) {
-        const int err = errno;
-        ::unlink(tmp.c_str());
-        fail(kExitCantCreate, path + ": cannot rename into place: " + std::strerror(err));
+    return StagedFile{tmp.string(), path, durable ? dir.string() : std::string()};
+}
+
+void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes) {
+    if (path == "-") {
+        if (::isatty(STDOUT_FILENO)) fail(kExitUsage, "refusing to write binary data to a terminal (redirect stdout or give an output file)");
+        if (!write_all(STDOUT_FILENO, bytes)) fail(kExitIo, std::string("<stdout>: write error: ") + std::strerror(errno));
+        return;
     }
-    const int dfd = durable ? ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC) : -1;
-    if (dfd >= 0) {
-        ::fsync(dfd);  // best effort: make the rename durable
-        ::close(dfd);
-    }
+    commit_staged(stage_file(path, bytes));
 }
 
 Document read_container(const std::string& path) {

@@ -462,5 +462,138 @@ class Colour(EditCase):
         self.assertLess(np.abs(together[40, 35].astype(int) - self.COLOURS[0]).max(), 25)
 
 
+class Batch(EditCase):
+    """`edit --batch LIST`: many jobs in one process, each the same bytes as a single run; a
+    failing job leaves none of its files and the rest go on; the list is checked first."""
+
+    def write_list(self, rows, name="jobs list.txt"):
+        p = self.path(name)
+        with open(p, "w") as f:
+            f.write("".join(r + "\n" for r in rows))
+        return p
+
+    def read(self, p):
+        with open(p, "rb") as f:
+            return f.read()
+
+    def leftovers(self):
+        return glob.glob(self.path("**", ".*tmp*"), recursive=True)
+
+    def test_three_jobs_match_single_runs(self):
+        inputs = [self.encode(disc_image(cx=40, r=15), "disc in"), self.encode(nested_image(), "nested"),
+                  self.encode(rectangle_image(), "rect")]
+        source = self.encode(disc_image(cx=60, r=10, level=220), "source")
+        s1 = self.write_script(script({"op": "translate", "by": [5, 2]}, {"op": "rotate", "center": [60, 60], "degrees": 12}))
+        s2 = self.write_script(script({"op": "paste", "from": source, "nodes": {"ids": [1]}, "offset": [20, 0]},
+                                      {"op": "remove", "nodes": {"where": {"area": [None, 30]}}, "allow_empty": True}))
+        os.mkdir(self.path("out dir"))
+        rows, singles = [], []
+        for i, spt in enumerate(inputs):
+            b_spt, b_png = self.path("out dir", f"batch {i}.spt"), self.path("out dir", f"batch {i}.png")
+            rows.append(f"{spt}\t{b_spt}\t{b_png}")
+            s_spt, s_png = self.path(f"single{i}.spt"), self.path(f"single{i}.png")
+            single = st("edit", spt, s1, s2, "-o", s_spt, "--render", s_png, "--report").stdout.decode().splitlines()
+            singles.append((b_spt, b_png, s_spt, s_png, single))
+        r = st("edit", "--batch", self.write_list(["# three jobs", "", *rows]), s1, s2, "--report", "--timing")
+        for b_spt, b_png, s_spt, s_png, _ in singles:
+            self.assertEqual(self.read(b_spt), self.read(s_spt), b_spt)
+            self.assertEqual(self.read(b_png), self.read(s_png), b_png)
+        # --report: the single run's lines with the job's input added, in job order.
+        want = [dict(json.loads(line), input=spt) for spt, (*_, single) in zip(inputs, singles) for line in single]
+        self.assertEqual([json.loads(line) for line in r.stdout.decode().splitlines()], want)
+        timing = [json.loads(line) for line in r.stderr.decode().splitlines() if line.startswith("{")]
+        self.assertEqual([t["input"] for t in timing], inputs)
+        for t in timing:
+            self.assertEqual(set(t), {"input", "read", "edit", "write", "render", "write_image"})
+        self.assertEqual(self.leftovers(), [])
+
+    def test_optional_columns_and_stdin_list(self):
+        spt = self.encode(nested_image())
+        s = self.write_script(script({"op": "set_level", "nodes": {"ids": [2]}, "level": 150}))
+        st("edit", spt, s, "-o", self.path("want.spt"), "--render", self.path("want.png"))
+        rows = f"{spt}\t{self.path('only.spt')}\r\n{spt}\t\t{self.path('only.png')}\n{spt}\t{self.path('two.spt')}\t\n"
+        r = st("edit", "--batch", "-", s, "-q", stdin=rows.encode())
+        self.assertEqual(r.stderr, b"")  # -q: nothing but errors
+        self.assertEqual(self.read(self.path("only.spt")), self.read(self.path("want.spt")))
+        self.assertEqual(self.read(self.path("two.spt")), self.read(self.path("want.spt")))
+        self.assertEqual(self.read(self.path("only.png")), self.read(self.path("want.png")))
+        self.assertEqual(sorted(os.listdir(self.dir)), sorted(["in.png", "in.spt", "script1.json", "want.spt", "want.png",
+                                                              "only.spt", "two.spt", "only.png"]))
+
+    def test_truncated_container_fails_alone(self):
+        spt = self.encode(nested_image())
+        truncated = self.path("truncated.spt")
+        with open(truncated, "wb") as f:
+            f.write(self.read(spt)[:-40])
+        s = self.write_script(script({"op": "translate", "by": [3, 0]}))
+        outs = [(self.path(f"out{i}.spt"), self.path(f"out{i}.png")) for i in range(3)]
+        rows = [f"{src}\t{o}\t{img}" for src, (o, img) in zip([spt, truncated, spt], outs)]
+        r = st("edit", "--batch", self.write_list(rows), s, check=False)
+        err = r.stderr.decode()
+        self.assertEqual(r.returncode, 65, err)
+        job_lines = [line for line in err.splitlines() if "truncated.spt" in line]
+        self.assertEqual(len(job_lines), 1, err)
+        self.assertIn(":2: ", job_lines[0])  # the list line
+        for i in (0, 2):
+            self.assertTrue(os.path.exists(outs[i][0]) and os.path.exists(outs[i][1]), err)
+        self.assertFalse(os.path.exists(outs[1][0]) or os.path.exists(outs[1][1]))
+        self.assertEqual(self.leftovers(), [])
+
+    def test_first_failure_sets_the_exit_code(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "remove", "nodes": {"ids": [1]}}))
+        bad_op = self.encode(disc_image(level=0, r=1), "flat")  # one node: ids [1] does not exist
+        rows = [f"{self.path('missing.spt')}\t{self.path('a.spt')}", f"{bad_op}\t{self.path('b.spt')}\t{self.path('b.png')}",
+                f"{spt}\t\t{self.path('c.png')}",
+                f"{spt}\t{self.path('d.spt')}\t{self.path('d.bogus')}"]  # no writer for .bogus: d.spt not kept either
+        r = st("edit", "--batch", self.write_list(rows), s, check=False)
+        err = r.stderr.decode()
+        self.assertEqual(r.returncode, 66, err)  # the missing input came first
+        self.assertIn("missing.spt", err)
+        self.assertIn("node 1 does not exist", err)
+        self.assertIn("flat.spt", [l for l in err.splitlines() if "node 1" in l][0])
+        self.assertIn("3 of 4 jobs failed", err)
+        self.assertEqual([os.path.exists(self.path(p)) for p in ("a.spt", "b.spt", "b.png", "c.png", "d.spt", "d.bogus")],
+                         [False, False, False, True, False, False])
+        self.assertEqual(self.leftovers(), [])
+
+    def test_malformed_line_is_a_usage_error_before_any_job(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [1, 0]}))
+        good = f"{spt}\t{self.path('first.spt')}\t{self.path('first.png')}"
+        for bad, what in [(f"{spt} {self.path('x.spt')}", "found one field"),
+                          (f"{spt}\t\t", "nothing to write"),
+                          (f"{spt}\ta.spt\tb.png\tc", "4 fields"),
+                          (f"-\t{self.path('x.spt')}", "'-'"),
+                          (f"\t{self.path('x.spt')}", "empty INPUT"),
+                          (f"{spt}\t{self.path('x.png')}\t{self.path('x.png')}", "same path")]:
+            lst = self.write_list([good, "# comment", bad, good])
+            r = st("edit", "--batch", lst, s, check=False)
+            err = r.stderr.decode()
+            self.assertEqual(r.returncode, 64, err)
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+            self.assertIn(f"{lst}:3: ", err)
+            self.assertIn(what, err)
+            self.assertEqual(sorted(os.listdir(self.dir)), ["in.png", "in.spt", "jobs list.txt", "script1.json"])
+
+    def test_missing_list_and_bad_arguments(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [1, 0]}))
+        r = st("edit", "--batch", self.path("nope.txt"), s, check=False)
+        self.assertEqual(r.returncode, 66, r.stderr)
+        self.assertIn("nope.txt", r.stderr.decode())
+        lst = self.write_list([f"{spt}\t{self.path('x.spt')}"])
+        for args in (["-o", self.path("y.spt")], ["--render", self.path("y.png")]):
+            self.assertEqual(st("edit", "--batch", lst, s, *args, check=False).returncode, 64)
+        self.assertEqual(st("edit", "--batch", "-", "-", check=False, stdin=b"").returncode, 64)
+        self.assertEqual(st("edit", "--batch", lst, check=False).returncode, 64)  # no script
+        # A bad script is found before any job runs.
+        bad = self.path("bad.json")
+        with open(bad, "w") as f:
+            f.write('{"splinetree_edit": 1, "operations": [{"op": "rotat"}]}')
+        self.assertEqual(st("edit", "--batch", lst, s, bad, check=False).returncode, 65)
+        self.assertFalse(os.path.exists(self.path("x.spt")))
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -4,7 +4,9 @@ Prints a Markdown table: best of 5 in one process (edit_inprocess: container rea
 PNG write), and best of 5 wall times of `splinetree edit IN SCRIPT --render OUT` (a fresh process:
 cold memory, process start-up and loading the image module), with its own --timing phases, also
 with the edited container written, and of `splinetree edit IN SCRIPT -o OUT.spt` alone (no image:
-a make pipeline's edit step). usage: edit_bench.py BIN_DIR"""
+a make pipeline's edit step). Then `splinetree edit --batch` over a list of 20 jobs (the same
+container, distinct image paths; also with a distinct .spt each), one process, best of 3: wall / 20
+per image, the image module loaded once. usage: edit_bench.py BIN_DIR"""
 import json
 import os
 import subprocess
@@ -28,6 +30,9 @@ SCRIPT = {"splinetree_edit": 1, "name": "ten operations", "operations": [
 ]}
 
 
+BATCH_JOBS = 20
+
+
 def best_of(cmd, n=5):
     """Best wall time (ms) of n runs, and the stderr of that run."""
     best, err = None, ""
@@ -47,8 +52,9 @@ with tempfile.TemporaryDirectory() as tmp:
     script = os.path.join(tmp, "ten.json")
     with open(script, "w") as f:
         json.dump(SCRIPT, f)
-    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms), its phases | + write .spt (ms) | `edit -o .spt` only (ms) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| preset | container | nodes / splines | in one process: read + edit + render + PNG (ms) | `splinetree edit --render` wall (ms), its phases | + write .spt (ms) | `edit -o .spt` only (ms) "
+          f"| `edit --batch`, {BATCH_JOBS} images: wall / {BATCH_JOBS} (ms) | + {BATCH_JOBS} .spt: wall / {BATCH_JOBS} (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for preset in ("paper", "compact"):
         spt = os.path.join(tmp, preset + ".spt")
         subprocess.run([os.path.join(BIN, "splinetree"), "encode", CAMERA, "-o", spt, "-q", "--preset", preset], check=True)
@@ -61,7 +67,17 @@ with tempfile.TemporaryDirectory() as tmp:
         spt_only, _ = best_of([os.path.join(BIN, "splinetree"), "edit", spt, script, "-o", os.path.join(tmp, "out2.spt")])
         inproc = json.loads(subprocess.run([os.path.join(BIN, "edit_inprocess"), spt, script, os.path.join(tmp, "o.png"), "5"],
                                            check=True, capture_output=True).stdout)
+        batch = {}
+        for variant, with_spt in (("render", False), ("spt", True)):
+            rows = [f"{spt}\t{os.path.join(tmp, f'b{i}.spt') if with_spt else ''}\t{os.path.join(tmp, f'b{i}.png')}"
+                    for i in range(BATCH_JOBS)]
+            jobs = os.path.join(tmp, f"jobs_{variant}.txt")
+            with open(jobs, "w") as f:
+                f.write("\n".join(rows) + "\n")
+            wall, _ = best_of([os.path.join(BIN, "splinetree"), "edit", "--batch", jobs, script, "-q"], n=3)
+            batch[variant] = wall
         phases = ", ".join(f"{k} {v:.0f}" for k, v in inproc.items() if k != "total")
         print(f"| {preset} | {os.path.getsize(spt) / 1e6:.2f} MB | {ch['node_count']} / {ch['spline_count']} | "
               f"**{inproc['total']:.0f}** ({phases}) | {render_only:.0f} (read {cold['read']:.0f}, edit {cold['edit']:.0f}, "
-              f"render {cold['render']:.0f}, image write with the module load {cold['write_image']:.0f}) | {with_write:.0f} | {spt_only:.0f} |")
+              f"render {cold['render']:.0f}, image write with the module load {cold['write_image']:.0f}) | {with_write:.0f} | {spt_only:.0f} | "
+              f"**{batch['render'] / BATCH_JOBS:.0f}** ({batch['render'] / 1000:.2f} s) | {batch['spt'] / BATCH_JOBS:.0f} ({batch['spt'] / 1000:.2f} s) |")

@@ -9,6 +9,7 @@
 
 #include "spt/document.hpp"
 #include "spt/errors.hpp"
+#include "spt/staged_file.hpp"
 
 namespace spt {
 
@@ -29,6 +30,9 @@ void write_container(const Document& doc, const std::string& path, int threads =
 // Whole-file helpers shared by every tool (same "-" and atomic-rename rules).
 std::vector<std::uint8_t> read_file_bytes(const std::string& path);
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes);
+// The first half of write_file_atomic (a file path, not "-"): the bytes complete and synced
+// under a temporary name beside `path`; errors name `path`. commit_staged puts it in place.
+StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes);
 
 // The META chunk's JSON object (schemas/meta.schema.json): image header, per-channel name,
 // kind and connectivity, packing parameters, and doc.meta under "meta". Dumped with

@@ -142,9 +142,9 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
     return out;
 }
 
-void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
-                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                 double float_hi, bool from_float) {
+StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
+                       std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
+                       double float_hi, bool from_float) {
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
     const fs::path target(path);
@@ -163,12 +163,13 @@ void write_image(const std::string& path, std::uint32_t width, std::uint32_t hei
         fs::remove(temp, ec);
         throw;
     }
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec) {
-        fs::remove(temp, ec);
-        fail(kExitCantCreate, path + ": cannot rename into place");
-    }
+    return StagedFile{temp.string(), path, std::string()};
+}
+
+void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
+                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
+                 double float_hi, bool from_float) {
+    commit_staged(stage_image(path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float));
 }
 
 std::string file_content_hash(const std::string& path) {

@@ -1,33 +1,186 @@
 // splinetree-edit IN.spt SCRIPT.json [SCRIPT.json ...] -o OUT.spt: applies edit scripts in
 // order, records each in EDIT, optionally renders the result.
+// splinetree-edit --batch LIST SCRIPT.json [...]: the same for every job of LIST, in one process.
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 
 #include "spt/cli.hpp"
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
+#include "spt/edit_batch.hpp"
 #include "spt/render_image.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+nlohmann::json report_line(const spt::edit::Script& script, const spt::edit::OperationReport& r) {
+    return {{"script", script.file}, {"op", r.name}, {"nodes", r.nodes_selected}, {"points", r.points_touched},
+            {"splines", r.splines_touched}, {"nodes_added", r.nodes_added}};
+}
+
+// --batch decides what the positional arguments are, so it is looked for before parsing.
+bool batch_requested(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--") == 0) return false;
+        if (std::strcmp(argv[i], "--batch") == 0 || std::strncmp(argv[i], "--batch=", 8) == 0) return true;
+    }
+    return false;
+}
+
+struct BatchOptions {
+    int threads = 0;
+    bool report = false, timing = false;
+};
+
+// Moves a job's staged files into place; if one cannot be, the ones already placed are
+// removed, so a job leaves all of its files or none.
+void commit_all(const std::vector<spt::StagedFile>& staged) {
+    std::size_t placed = 0;
+    try {
+        for (; placed < staged.size(); ++placed) spt::commit_staged(staged[placed]);
+    } catch (...) {
+        for (std::size_t i = 0; i < placed; ++i) ::unlink(staged[i].target.c_str());
+        for (std::size_t i = placed + 1; i < staged.size(); ++i) spt::discard_staged(staged[i]);
+        throw;
+    }
+}
+
+// One job: every file is staged before any is committed, so a failure at any step leaves
+// nothing at the job's paths. The steps and their arguments are the single run's, so the
+// bytes are the same.
+void run_job(const spt::edit::Job& job, const std::vector<spt::edit::Script>& scripts, spt::edit::SourceCache& sources,
+             const BatchOptions& o) {
+    std::vector<spt::StagedFile> staged;
+    try {
+        auto start = Clock::now();
+        spt::Document doc = spt::read_container(job.input);
+        const double read_ms = ms_since(start);
+
+        start = Clock::now();
+        for (const auto& script : scripts) {
+            const auto reports = spt::edit::apply_script(doc, script, sources);
+            if (o.report)
+                for (const auto& r : reports) {
+                    nlohmann::json line = report_line(script, r);
+                    line["input"] = job.input;
+                    std::cout << line.dump() << "\n";
+                }
+        }
+        const double edit_ms = ms_since(start);
+
+        start = Clock::now();
+        if (!job.output.empty()) staged.push_back(spt::stage_file(job.output, spt::serialize(doc, o.threads)));
+        double write_ms = ms_since(start);
+
+        double render_ms = 0, image_ms = 0;
+        if (!job.image.empty()) {
+            start = Clock::now();
+            spt::RenderOptions options;
+            options.threads = o.threads;
+            const spt::PlaneImage planes = spt::render_document(doc, options);
+            render_ms = ms_since(start);
+            start = Clock::now();
+            staged.push_back(spt::stage_document_image(job.image, doc, planes));
+            image_ms = ms_since(start);
+        }
+
+        start = Clock::now();
+        commit_all(staged);
+        staged.clear();
+        write_ms += ms_since(start);
+        if (o.timing)
+            std::cerr << nlohmann::json{{"input", job.input}, {"read", read_ms}, {"edit", edit_ms}, {"write", write_ms},
+                                        {"render", render_ms}, {"write_image", image_ms}}.dump() << "\n";
+    } catch (...) {
+        for (const auto& f : staged) spt::discard_staged(f);
+        throw;
+    }
+    // A later job that pastes from the container just written must see the new bytes, as a
+    // separate run would.
+    if (!job.output.empty())
+        std::erase_if(sources.documents, [&](const auto& entry) {
+            std::error_code ec;
+            return std::filesystem::equivalent(entry.first, job.output, ec);
+        });
+}
+
+// The whole batch: the list and the scripts are read and checked first (a bad line is a usage
+// error before any job runs); then each job runs, a failing one reported on one line while the
+// rest go on. The exit code is the first failure's.
+void run_batch(const std::string& list, const std::vector<std::string>& script_paths, const spt::CommonOptions& common,
+               const BatchOptions& o) {
+    if (list == "-" && std::find(script_paths.begin(), script_paths.end(), "-") != script_paths.end())
+        spt::fail(spt::kExitUsage, "stdin cannot hold both the job list and a script");
+    const std::vector<spt::edit::Job> jobs = spt::edit::read_job_list(list);
+    const std::string shown = list == "-" ? "<stdin>" : list;
+    if (jobs.empty()) spt::fail(spt::kExitNoInput, shown + ": no jobs (every line is blank or a comment)");
+    std::vector<spt::edit::Script> scripts;
+    for (const auto& s : script_paths) scripts.push_back(spt::edit::read_script(s));
+
+    spt::edit::SourceCache sources;  // paste sources: read-only, loaded once for every job
+    std::size_t failed = 0;
+    int first_code = 0;
+    std::string first_where;
+    for (const auto& job : jobs) {
+        try {
+            run_job(job, scripts, sources, o);
+        } catch (const std::exception&) {
+            const spt::Failure f = spt::current_failure();
+            const std::string where = shown + ":" + std::to_string(job.line);
+            // Most messages start with the path they are about; the input is named once.
+            const bool names_input = f.message.starts_with(job.input + ": ");
+            std::cerr << "splinetree-edit: " << where << ": " << (names_input ? "" : job.input + ": ") << f.message << "\n";
+            if (failed++ == 0) {
+                first_code = f.exit_code;
+                first_where = where;
+            }
+        }
+    }
+    if (failed > 0)
+        throw spt::Error(first_code, std::to_string(failed) + " of " + std::to_string(jobs.size()) +
+                                         (jobs.size() == 1 ? " job" : " jobs") + " failed (the first: " + first_where + ")");
+    if (!common.quiet)
+        std::cerr << "splinetree-edit: " << jobs.size() << (jobs.size() == 1 ? " job" : " jobs") << " done (" << shown << ")\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string input, output, render_path;
+    const bool batch = batch_requested(argc, argv);
+    std::string input, output, render_path, list;
     std::vector<std::string> scripts;
     bool report = false, timing = false;
     return spt::run_tool(
         argc, argv, "edit", "Apply JSON edit scripts to a spline-tree container (docs/edit.md)",
         [&](CLI::App& app, spt::CommonOptions&) {
-            app.add_option("input", input, "Container ('-' = stdin)")->required();
-            app.add_option("scripts", scripts, "Edit scripts, applied in order ('-' = stdin)")->required();
+            if (batch) {
+                app.add_option("scripts", scripts, "Edit scripts, applied in order to every job ('-' = stdin)")->required();
+            } else {
+                app.add_option("input", input, "Container ('-' = stdin)")->required();
+                app.add_option("scripts", scripts, "Edit scripts, applied in order ('-' = stdin)")->required();
+            }
+            app.add_option("--batch", list,
+                           "Run every job of LIST in one process: one job a line, INPUT<TAB>OUTPUT.spt<TAB>IMAGE "
+                           "('-' = stdin); every positional argument is then a script")
+                ->type_name("LIST");
             app.add_option("-o,--output", output, "Edited container ('-' = stdout)");
             app.add_option("--render", render_path, "Also render the edited container to this image");
             app.add_flag("--report", report, "Print what each operation selected and changed (JSON lines)");
             app.add_flag("--timing", timing, "Print phase timings (read, edit, write, render; ms) as JSON on stderr");
         },
         [&](const spt::CommonOptions& common) {
+            if (batch) {
+                if (!output.empty() || !render_path.empty())
+                    spt::fail(spt::kExitUsage, "with --batch the outputs come from the list: no -o or --render");
+                run_batch(list, scripts, common, BatchOptions{common.threads, report, timing});
+                return;
+            }
             if (output.empty() && render_path.empty()) spt::fail(spt::kExitUsage, "nothing to write: give -o OUT.spt and/or --render IMAGE");
             auto start = Clock::now();
             // Every script is read and checked before the container is touched.
@@ -41,10 +194,7 @@ int main(int argc, char** argv) {
             for (const auto& script : parsed) {
                 const auto reports = spt::edit::apply_script(doc, script, sources);
                 if (report)
-                    for (const auto& r : reports)
-                        std::cout << nlohmann::json{{"script", script.file}, {"op", r.name}, {"nodes", r.nodes_selected},
-                                                    {"points", r.points_touched}, {"splines", r.splines_touched},
-                                                    {"nodes_added", r.nodes_added}}.dump() << "\n";
+                    for (const auto& r : reports) std::cout << report_line(script, r).dump() << "\n";
             }
             const double edit_ms = ms_since(start);
 

@@ -19,7 +19,7 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     return planes;
 }
 
-void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
+StagedFile stage_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
     int channels = 0;
     const auto samples = planes_to_interleaved(planes, &channels);
     double lo = 0, hi = 1;
@@ -28,7 +28,11 @@ void write_document_image(const std::string& path, const Document& doc, const Pl
         lo = doc.meta["input"]["float_range"][0].get<double>();
         hi = doc.meta["input"]["float_range"][1].get<double>();
     }
-    write_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+    return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+}
+
+void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
+    commit_staged(stage_document_image(path, doc, planes));
 }
 
 }  // namespace spt

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <new>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -37,6 +39,24 @@ inline void keep_freed_memory() {
     ::mallopt(M_TRIM_THRESHOLD, 64 << 20);
 }
 
+// The exit code and one-line message for the exception being handled (call inside a catch
+// block): run_tool's rule for a whole run, and a batch's for each of its jobs.
+struct Failure {
+    int exit_code;
+    std::string message;
+};
+inline Failure current_failure() {
+    try {
+        throw;
+    } catch (const Error& e) {
+        return {e.exit_code, e.what()};
+    } catch (const std::bad_alloc&) {
+        return {kExitIo, "out of memory"};
+    } catch (const std::exception& e) {
+        return {kExitData, e.what()};
+    }
+}
+
 // Runs a tool: `setup` declares its options on the app, `run` does the work after parsing.
 inline int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
                     const std::function<void(CLI::App&, CommonOptions&)>& setup,
@@ -60,15 +80,10 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
     keep_freed_memory();
     try {
         run(common);
-    } catch (const Error& e) {
-        std::cerr << "splinetree-" << tool << ": " << e.what() << "\n";
-        return e.exit_code;
-    } catch (const std::bad_alloc&) {
-        std::cerr << "splinetree-" << tool << ": out of memory\n";
-        return kExitIo;
-    } catch (const std::exception& e) {
-        std::cerr << "splinetree-" << tool << ": " << e.what() << "\n";
-        return kExitData;
+    } catch (const std::exception&) {
+        const Failure f = current_failure();
+        std::cerr << "splinetree-" << tool << ": " << f.message << "\n";
+        return f.exit_code;
     }
     return kExitOk;
 }

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "spt/staged_file.hpp"
+
 namespace spt {
 
 struct PlaneImage {
@@ -45,6 +47,10 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                  std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
                  double float_lo = 0.0, double float_hi = 1.0, bool from_float = false);
+// The same, left under a temporary name beside `path` (errors name `path`) for commit_staged.
+StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
+                       std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
+                       double float_lo = 0.0, double float_hi = 1.0, bool from_float = false);
 
 // The colour transforms (exposed for tests): full-range JPEG YCbCr at `max_value` (255 or 65535).
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr);

@@ -17,5 +17,7 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options = {
 // Writes planes of `doc` as an image: gray / RGB(A) at the document's bit depth, EXR back
 // through the float range recorded in META. Atomic.
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes);
+// The same, left under a temporary name beside `path` for commit_staged (edit --batch).
+StagedFile stage_document_image(const std::string& path, const Document& doc, const PlaneImage& planes);
 
 }  // namespace spt
