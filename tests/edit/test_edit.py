@@ -507,6 +507,31 @@ class Batch(EditCase):
             self.assertEqual(set(t), {"input", "read", "edit", "write", "render", "write_image"})
         self.assertEqual(self.leftovers(), [])
 
+    def test_chained_jobs_see_what_earlier_jobs_wrote(self):
+        # Job 2 edits job 1's output and job 3 pastes from the container job 2 writes: the batch
+        # must equal the single runs done in order on the same paths (no stale paste cache).
+        first = self.encode(disc_image(cx=40, r=15), "first")
+        other = self.encode(rectangle_image(), "other")
+        source, mid, out, image = self.path("source.spt"), self.path("mid.spt"), self.path("out.spt"), self.path("out.png")
+        old_source = self.read(self.encode(nested_image(), "old source"))
+        move = self.write_script(script({"op": "translate", "by": [4, 0]}))
+        paste = self.write_script(script({"op": "paste", "from": source, "nodes": {"ids": [1]}, "offset": [10, 0]}))
+        with open(source, "wb") as f:
+            f.write(old_source)
+        st("edit", first, move, paste, "-o", mid)
+        st("edit", mid, move, paste, "-o", source)
+        st("edit", other, move, paste, "-o", out, "--render", image)
+        want = {p: self.read(p) for p in (mid, source, out, image)}
+        self.assertNotEqual(want[source], old_source)
+        for p in (mid, out, image):
+            os.remove(p)
+        with open(source, "wb") as f:
+            f.write(old_source)
+        rows = [f"{first}\t{mid}\t", f"{mid}\t{source}\t", f"{other}\t{out}\t{image}"]
+        st("edit", "--batch", self.write_list(rows), move, paste)
+        for p, data in want.items():
+            self.assertEqual(self.read(p), data, p)
+
     def test_optional_columns_and_stdin_list(self):
         spt = self.encode(nested_image())
         s = self.write_script(script({"op": "set_level", "nodes": {"ids": [2]}, "level": 150}))
