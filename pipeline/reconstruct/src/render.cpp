@@ -151,16 +151,29 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
         !std::is_sorted(sp.node_spline_offset.begin(), sp.node_spline_offset.end()) ||
         !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size())
         return skip;  // nothing to share (or node spline ranges that overlap: no skipping then)
-    // Per painted node, its splines sorted by hash.
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted(sp.degree.size());
+    // Per painted node, an open-addressing table of its splines by hash (a power of two of at
+    // least twice as many slots as splines; kEmpty marks a free slot).
+    constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
+    std::vector<std::uint64_t> hash(sp.degree.size());
+    std::vector<std::size_t> table_offset(nodes + 1, 0);
+    for (std::size_t n = 0; n < nodes; ++n) {
+        if (paints[n]) detail::check_node(sp, static_cast<std::uint32_t>(n));
+        const std::size_t count = paints[n] ? sp.node_spline_offset[n + 1] - sp.node_spline_offset[n] : 0;
+        table_offset[n + 1] = table_offset[n] + (count == 0 ? 0 : std::bit_ceil(2 * count));
+    }
+    std::vector<std::uint32_t> table(table_offset[nodes], kEmpty);
     parallel_for(
         nodes, threads,
         [&](int, std::size_t n) {
             if (!paints[n]) return;
-            detail::check_node(sp, static_cast<std::uint32_t>(n));
-            const std::uint32_t s0 = sp.node_spline_offset[n], s1 = sp.node_spline_offset[n + 1];
-            for (std::uint32_t s = s0; s < s1; ++s) sorted[s] = {spline_hash(sp, s), s};
-            std::sort(sorted.begin() + s0, sorted.begin() + s1);
+            std::uint32_t* slots = table.data() + table_offset[n];
+            const std::size_t mask = table_offset[n + 1] - table_offset[n] - 1;
+            for (std::uint32_t s = sp.node_spline_offset[n]; s < sp.node_spline_offset[n + 1]; ++s) {
+                hash[s] = spline_hash(sp, s);
+                std::size_t at = hash[s] & mask;
+                while (slots[at] != kEmpty) at = (at + 1) & mask;
+                slots[at] = s;
+            }
         },
         64);
     auto later = [&](std::size_t a, std::size_t b) {  // a after b in painting order
@@ -170,20 +183,17 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
     // Flags the splines of n that node m (a painted neighbour painted later) also holds. Each
     // node writes only its own flags, so nodes run in parallel.
     auto skip_shared = [&](std::size_t n, std::size_t m) {
-        auto a = sorted.begin() + sp.node_spline_offset[n], ae = sorted.begin() + sp.node_spline_offset[n + 1];
-        auto b = sorted.begin() + sp.node_spline_offset[m], be = sorted.begin() + sp.node_spline_offset[m + 1];
-        while (a != ae && b != be) {
-            if (a->first < b->first) {
-                ++a;
-            } else if (b->first < a->first) {
-                ++b;
-            } else {
-                auto b_end = b;
-                while (b_end != be && b_end->first == a->first) ++b_end;
-                for (auto k = b; k != b_end && !skip[a->second]; ++k)
-                    if (same_spline(sp, a->second, k->second)) skip[a->second] = 1;
-                ++a;  // the next copy of n with this hash meets the same run of m
-            }
+        const std::uint32_t* slots = table.data() + table_offset[m];
+        const std::size_t size = table_offset[m + 1] - table_offset[m];
+        if (size == 0) return;
+        const std::size_t mask = size - 1;
+        for (std::uint32_t a = sp.node_spline_offset[n]; a < sp.node_spline_offset[n + 1]; ++a) {
+            if (skip[a]) continue;
+            for (std::size_t at = hash[a] & mask; slots[at] != kEmpty; at = (at + 1) & mask)
+                if (hash[slots[at]] == hash[a] && same_spline(sp, a, slots[at])) {
+                    skip[a] = 1;
+                    break;
+                }
         }
     };
     parallel_for(
