@@ -1,4 +1,5 @@
-// The common case of a disc's rows, four rows per step with AVX2 (see raster_core.hpp).
+// The common case of a disc's rows, four rows per step with AVX2 or eight with AVX-512 (see
+// raster_core.hpp).
 #include <immintrin.h>
 
 #include <atomic>
@@ -42,9 +43,11 @@ constexpr PackLanes kPackLanes;
 // an integer, that is |frac - 1/2| < 1/2 - eps for both ends (ceil and floor are exact here, so
 // there is no truncation range check). A decided row whose span touches its row's current
 // span, or finds it empty, takes the min/max merge: all the scalar path would do with it.
-// Decided rows that the clip empties are done; the rest go back to the caller.
+// A decided row apart from its current span replaces it, the old span going to `aside` (both
+// spans are then final or merged later, as in the scalar path). Decided rows that the clip
+// empties are done; the undecided ones go back to the caller.
 __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, double* cur_l, double* cur_r,
-                                                    std::int32_t* special, bool& any) {
+                                                    std::int32_t* special, AsideSpans& aside, bool& any) {
     const __m256d vx = _mm256_set1_pd(d.x - d.lo), vy = _mm256_set1_pd(d.y), vR2 = _mm256_set1_pd(d.R2);
     const __m256d vhalf_eps = _mm256_set1_pd(0.5 - d.eps), half = _mm256_set1_pd(0.5);
     const __m256d sign = _mm256_set1_pd(-0.0);
@@ -61,7 +64,11 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
     int py = d.yl - ((d.yl - d.by0) & 3);
     __m256d row = _mm256_add_pd(_mm256_set1_pd(static_cast<double>(py)), _mm256_set_pd(3.0, 2.0, 1.0, 0.0));
     __m128i rows = _mm_add_epi32(_mm_set1_epi32(py), _mm_set_epi32(3, 2, 1, 0));
-    const __m128i four_i = _mm_set1_epi32(4);
+    const __m128i four_i = _mm_set1_epi32(4), by0 = _mm_set1_epi32(d.by0);
+    std::int32_t* aside_j = aside.j.data() + aside.count;
+    std::int32_t* aside_l = aside.l.data() + aside.count;
+    std::int32_t* aside_r = aside.r.data() + aside.count;
+    int na = 0;
     for (; py <= d.yh; py += 4) {
         const __m256d dy = _mm256_sub_pd(row, vy);
         const __m256d h2 = _mm256_sub_pd(vR2, _mm256_mul_pd(dy, dy));
@@ -81,20 +88,29 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
             _mm256_and_pd(_mm256_cmp_pd(lc, _mm256_add_pd(r, one), _CMP_LE_OQ), _mm256_cmp_pd(rc, _mm256_sub_pd(l, one), _CMP_GE_OQ)),
             _mm256_cmp_pd(l, r, _CMP_GT_OQ));
         const __m256d done = _mm256_and_pd(live, decided);
-        const __m256d ok = _mm256_and_pd(done, _mm256_and_pd(nonempty, joins));
-        _mm256_storeu_pd(cur_l + j, _mm256_blendv_pd(l, _mm256_min_pd(l, lc), ok));
-        _mm256_storeu_pd(cur_r + j, _mm256_blendv_pd(r, _mm256_max_pd(r, rc), ok));
-        ok_any = _mm256_or_pd(ok_any, ok);
-        // Back to the caller: live rows that are undecided, or decided, non-empty and apart;
-        // packed without a branch (a group with rows to hand back is too irregular to predict).
-        const int back = _mm256_movemask_pd(_mm256_andnot_pd(_mm256_and_pd(done, _mm256_andnot_pd(nonempty, live)),
-                                                             _mm256_andnot_pd(ok, live)));
+        const __m256d filled = _mm256_and_pd(done, nonempty);
+        const __m256d ok = _mm256_and_pd(filled, joins);
+        const __m256d apart = _mm256_andnot_pd(joins, filled);
+        // Set aside the current spans of the rows apart (packed without a branch: a group with
+        // such rows is too irregular to predict), then merge or replace.
+        const int apart_bits = _mm256_movemask_pd(apart);
+        const __m128i pick = _mm_load_si128(reinterpret_cast<const __m128i*>(kPackLanes.idx[apart_bits]));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(aside_j + na), _mm_shuffle_epi8(_mm_sub_epi32(rows, by0), pick));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(aside_l + na), _mm_shuffle_epi8(_mm256_cvtpd_epi32(l), pick));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(aside_r + na), _mm_shuffle_epi8(_mm256_cvtpd_epi32(r), pick));
+        na += _mm_popcnt_u32(static_cast<unsigned>(apart_bits));
+        _mm256_storeu_pd(cur_l + j, _mm256_blendv_pd(_mm256_blendv_pd(l, _mm256_min_pd(l, lc), ok), lc, apart));
+        _mm256_storeu_pd(cur_r + j, _mm256_blendv_pd(_mm256_blendv_pd(r, _mm256_max_pd(r, rc), ok), rc, apart));
+        ok_any = _mm256_or_pd(ok_any, filled);
+        // Back to the caller: the live rows that are undecided.
+        const int back = _mm256_movemask_pd(_mm256_andnot_pd(done, live));
         const __m128i packed = _mm_shuffle_epi8(rows, _mm_load_si128(reinterpret_cast<const __m128i*>(kPackLanes.idx[back])));
         _mm_storeu_si128(reinterpret_cast<__m128i*>(special + ns), packed);
         ns += _mm_popcnt_u32(static_cast<unsigned>(back));
         row = _mm256_add_pd(row, four);
         rows = _mm_add_epi32(rows, four_i);
     }
+    aside.count += static_cast<std::size_t>(na);
     any = any || _mm256_movemask_pd(ok_any) != 0;
     return ns;
 }
@@ -105,7 +121,7 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
 // The same as merge_rows_avx2, eight rows per group with AVX-512 mask registers.
 __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx512(const DiscRows& d, double* cur_l,
                                                                                     double* cur_r, std::int32_t* special,
-                                                                                    bool& any) {
+                                                                                    AsideSpans& aside, bool& any) {
     const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
     const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
     const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
@@ -117,7 +133,11 @@ __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx51
     int py = d.yl - ((d.yl - d.by0) & 7);
     __m512d row = _mm512_add_pd(_mm512_set1_pd(static_cast<double>(py)), _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0));
     __m256i rows = _mm256_add_epi32(_mm256_set1_epi32(py), _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0));
-    const __m256i eight_i = _mm256_set1_epi32(8);
+    const __m256i eight_i = _mm256_set1_epi32(8), by0 = _mm256_set1_epi32(d.by0);
+    std::int32_t* aside_j = aside.j.data() + aside.count;
+    std::int32_t* aside_l = aside.l.data() + aside.count;
+    std::int32_t* aside_r = aside.r.data() + aside.count;
+    int na = 0;
     for (; py <= d.yh; py += 8) {
         const __m512d dy = _mm512_sub_pd(row, vy);
         const __m512d h2 = _mm512_sub_pd(vR2, _mm512_mul_pd(dy, dy));
@@ -137,16 +157,23 @@ __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx51
                                 _mm512_cmp_pd_mask(rc, _mm512_sub_pd(l, one), _CMP_GE_OQ)) |
                                _mm512_cmp_pd_mask(l, r, _CMP_GT_OQ);
         const __mmask8 done = live & decided;
-        const __mmask8 ok = done & nonempty & joins;
-        _mm512_storeu_pd(cur_l + j, _mm512_mask_min_pd(l, ok, l, lc));
-        _mm512_storeu_pd(cur_r + j, _mm512_mask_max_pd(r, ok, r, rc));
-        ok_any |= ok;
-        const __mmask8 back = static_cast<__mmask8>(live & ~ok & ~(done & ~nonempty));
+        const __mmask8 filled = done & nonempty;
+        const __mmask8 ok = filled & joins;
+        const __mmask8 apart = static_cast<__mmask8>(filled & ~joins);
+        _mm256_mask_compressstoreu_epi32(aside_j + na, apart, _mm256_sub_epi32(rows, by0));
+        _mm256_mask_compressstoreu_epi32(aside_l + na, apart, _mm512_cvtpd_epi32(l));
+        _mm256_mask_compressstoreu_epi32(aside_r + na, apart, _mm512_cvtpd_epi32(r));
+        na += _mm_popcnt_u32(apart);
+        _mm512_storeu_pd(cur_l + j, _mm512_mask_mov_pd(_mm512_mask_min_pd(l, ok, l, lc), apart, lc));
+        _mm512_storeu_pd(cur_r + j, _mm512_mask_mov_pd(_mm512_mask_max_pd(r, ok, r, rc), apart, rc));
+        ok_any |= filled;
+        const __mmask8 back = static_cast<__mmask8>(live & ~done);
         _mm256_mask_compressstoreu_epi32(special + ns, back, rows);
         ns += _mm_popcnt_u32(back);
         row = _mm512_add_pd(row, eight);
         rows = _mm256_add_epi32(rows, eight_i);
     }
+    aside.count += static_cast<std::size_t>(na);
     any = any || ok_any != 0;
     return ns;
 }
@@ -154,11 +181,11 @@ __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx51
 
 }  // namespace
 
-int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special,
+int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, AsideSpans& aside,
                     bool& any) {
     switch (row_kernel()) {
-        case RowKernel::Avx512: return merge_rows_avx512(d, cur_l, cur_r, special, any);
-        case RowKernel::Avx2: return merge_rows_avx2(d, cur_l, cur_r, special, any);
+        case RowKernel::Avx512: return merge_rows_avx512(d, cur_l, cur_r, special, aside, any);
+        case RowKernel::Avx2: return merge_rows_avx2(d, cur_l, cur_r, special, aside, any);
         case RowKernel::Scalar: break;
     }
     int ns = 0;

@@ -96,6 +96,28 @@ struct RowSpan {
     std::int32_t j, l, r;
 };
 
+// Spans set aside (replaced as their row's current span by a disjoint one), as three arrays
+// that the row kernels append to; `count` of them are in use, and there is room for at least
+// one disc's rows plus kRowPad more (reserve_for before each disc).
+struct AsideSpans {
+    std::vector<std::int32_t> j, l, r;
+    std::size_t count = 0;
+    void reserve_for(std::size_t rows) {
+        if (count + rows + 16 > j.size()) {
+            const std::size_t size = 2 * (count + rows + 16);
+            j.resize(size);
+            l.resize(size);
+            r.resize(size);
+        }
+    }
+    void push(std::int32_t row, std::int32_t left, std::int32_t right) {
+        j[count] = row;
+        l[count] = left;
+        r[count] = right;
+        ++count;
+    }
+};
+
 // One disc's rows [yl, yh] against the current spans of a bbox whose row py is index
 // py - by0 and whose columns [lo, hi] = [bx0, bx1] are stored relative to bx0 (as doubles:
 // small integers, exact).
@@ -104,14 +126,15 @@ struct DiscRows {
     int bx0, by0, yl, yh;
 };
 
-// The common case of every row, several rows at a time where the CPU allows: a row
-// whose chord fast_span decides and that touches its row's current span (or finds it empty)
-// is merged into it. The other rows (undecided, disjoint from the current span) are written
-// to `special` (room for yh - yl + kRowPad) for the exact scalar path; returns their count. Sets
-// `any` if a merged row added pixels. Reads and writes up to 7 entries past the last row of
-// cur_l / cur_r (callers pad them by kRowPad). With the scalar row kernel (set_row_kernel)
-// every row is handed back.
-int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, bool& any);
+// The common case of every row, several rows at a time where the CPU allows: a row whose
+// chord fast_span decides is merged into its row's current span when it touches it (or finds
+// it empty), and otherwise replaces it, the old span going to `aside`. The undecided rows
+// are written to `special` (room for yh - yl + kRowPad) for the exact scalar path; returns
+// their count. Sets `any` if a row added pixels. Reads and writes up to 7 entries past the last
+// row of cur_l / cur_r (callers pad them by kRowPad). With the scalar row kernel
+// (set_row_kernel) every row is handed back.
+int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, AsideSpans& aside,
+                    bool& any);
 
 inline constexpr std::size_t kRowPad = 8;
 
@@ -162,15 +185,16 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     std::fill_n(cur_r, bh + kRowPad, -kNone);
     thread_local std::vector<std::int32_t> special;
     special.resize(bh + kRowPad);
-    thread_local std::vector<RowSpan> aside;
-    aside.clear();
+    thread_local AsideSpans aside;
+    aside.count = 0;
     bool any = false;
     for (const Disc& disc : discs) {
         const SplinePoint& s = *disc.s;
         const double R2 = disc.R2;
         const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
         const DiscRows d{s.x, s.y, R2, eps, static_cast<double>(bx0), static_cast<double>(bx1), bx0, by0, disc.yl, disc.yh};
-        const int ns = merge_disc_rows(d, cur_l, cur_r, special.data(), any);
+        aside.reserve_for(static_cast<std::size_t>(disc.yh - disc.yl) + 1 + kRowPad);
+        const int ns = merge_disc_rows(d, cur_l, cur_r, special.data(), aside, any);
         // The exact path: the chord by fast_span or else row_span, merged or set aside.
         for (int t = 0; t < ns; ++t) {
             const int py = special[static_cast<std::size_t>(t)];
@@ -193,7 +217,7 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
                 r = std::max(r, sr);
             } else {
                 if (l <= r)
-                    aside.push_back({static_cast<std::int32_t>(j), static_cast<std::int32_t>(l), static_cast<std::int32_t>(r)});
+                    aside.push(static_cast<std::int32_t>(j), static_cast<std::int32_t>(l), static_cast<std::int32_t>(r));
                 l = sl;
                 r = sr;
             }
@@ -205,7 +229,7 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
         r = static_cast<std::int32_t>(cur_r[j]);
         return l <= r;
     };
-    if (aside.empty()) {
+    if (aside.count == 0) {
         for (std::size_t j = 0; j < bh; ++j) {
             std::int32_t l, r;
             if (current(j, l, r)) emit(by0 + static_cast<int>(j), bx0 + l, bx0 + r + 1);
@@ -217,13 +241,14 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
     thread_local std::vector<std::uint32_t> first;
     thread_local std::vector<RowSpan> sorted;
     first.assign(bh + 1, 0);
-    for (const RowSpan& a : aside) ++first[static_cast<std::size_t>(a.j) + 1];
+    for (std::size_t k = 0; k < aside.count; ++k) ++first[static_cast<std::size_t>(aside.j[k]) + 1];
     for (std::size_t j = 0; j < bh; ++j) first[j + 1] += first[j];
-    sorted.resize(aside.size());
+    sorted.resize(aside.count);
     {
         thread_local std::vector<std::uint32_t> fill;
         fill.assign(first.begin(), first.end() - 1);
-        for (const RowSpan& a : aside) sorted[fill[static_cast<std::size_t>(a.j)]++] = a;
+        for (std::size_t k = 0; k < aside.count; ++k)
+            sorted[fill[static_cast<std::size_t>(aside.j[k])]++] = {aside.j[k], aside.l[k], aside.r[k]};
     }
     for (std::size_t j = 0; j < bh; ++j) {
         std::int32_t ql, qr;
