@@ -51,6 +51,25 @@ struct SpanPolys {
         return std::sqrt(dx * dx + dy * dy) * inv_span;
     }
 
+    // The point at t and its squared (x, y) speed |dC/dt|^2, from one span lookup.
+    SplinePoint eval_speed2(double t, double& speed2) const {
+        double tau;
+        const double* c = coef[static_cast<std::size_t>(locate(t, tau))].data();
+        double x = c[degree], y = c[4 + degree], r = c[8 + degree];
+        double dx = degree * c[degree], dy = degree * c[4 + degree];
+        for (int e = degree - 1; e >= 0; --e) {
+            x = x * tau + c[e];
+            y = y * tau + c[4 + e];
+            r = r * tau + c[8 + e];
+            if (e >= 1) {
+                dx = dx * tau + e * c[e];
+                dy = dy * tau + e * c[4 + e];
+            }
+        }
+        speed2 = (dx * dx + dy * dy) * (inv_span * inv_span);
+        return {x, y, r};
+    }
+
     SplinePoint eval(double t) const {
         double tau;
         const double* c = coef[static_cast<std::size_t>(locate(t, tau))].data();
@@ -197,15 +216,25 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
     SplinePoint prev = first;
     double t = 0.0;
     const double max_dt = 1.0 / spans;
+    // The step from a point is sized by the point before it (speed and radius one sample old):
+    // the square root and division then overlap the next evaluation instead of waiting for it.
+    // The refiner still splits every gap that comes out too long.
+    const auto step_for = [&](const SplinePoint& at, double v) {
+        const double step = 0.9 * spacing.at(at.r);
+        return v * max_dt > step ? step / v : max_dt;
+    };
+    double v_prev = poly.speed(0.0);
+    double dt = step_for(first, v_prev);
     for (std::size_t i = 0; i + 1 < kMaxSamplesPerSpline; ++i) {
-        const double step = 0.9 * spacing.at(prev.r);
-        const double v = poly.speed(t);
-        const double dt = v * max_dt > step ? step / v : max_dt;
         if (!(dt > 0.0) || t + dt >= 1.0) break;
-        const SplinePoint p = eval(t + dt);
+        double v2;
+        const SplinePoint p = poly.eval_speed2(t + dt, v2);
+        const double next_dt = step_for(prev, v_prev);
+        v_prev = std::sqrt(v2);
         refiner.refine(t, prev, t + dt, p, 0);
         prev = p;
         t += dt;
+        dt = next_dt;
     }
     refiner.refine(t, prev, 1.0, last, 0);
 }
