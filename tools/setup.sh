@@ -39,7 +39,11 @@ case "$mode" in
     build build-asan -DSPLINETREE_SANITIZE=ON -DSPLINETREE_BENCH=OFF  # benchmarks are not tests
     status=0
     ctest --test-dir build -j"$jobs" --output-on-failure || status=1
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions=$here/tests/lsan.supp:print_suppressions=0 \
+    # intercept_tls_get_addr=0: LeakSanitizer can mistake glibc's dynamic TLS blocks of the
+    # dlopen'ed image module for an old glibc layout (depending on where they land) and crash
+    # scanning a bogus range ("Tracer caught signal 11"; google/sanitizers#1322). Leaks are
+    # still checked; only pointers held solely in that module's TLS go unscanned.
+    ASAN_OPTIONS=detect_leaks=1:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions=$here/tests/lsan.supp:print_suppressions=0 \
       ctest --test-dir build-asan -j"$jobs" --output-on-failure -LE no-sanitize || status=1
     # A short libFuzzer run of the container reader (clang; longer runs: see the README).
     CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DSPLINETREE_FUZZ=ON >/dev/null
