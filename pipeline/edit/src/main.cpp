@@ -8,6 +8,8 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <tuple>
+#include <utility>
 
 #include "spt/cli.hpp"
 #include "spt/container.hpp"
@@ -22,6 +24,21 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 nlohmann::json report_line(const spt::edit::Script& script, const spt::edit::OperationReport& r) {
     return {{"script", script.file}, {"op", r.name}, {"nodes", r.nodes_selected}, {"points", r.points_touched},
             {"splines", r.splines_touched}, {"nodes_added", r.nodes_added}};
+}
+
+// Renders doc and hands the planes to `write`: {render ms, write ms}. The image write is timed
+// apart: its first use loads the OpenImageIO module (with Debian's OIIO, ~260 shared
+// libraries: ~0.3 s on a 2-core machine).
+template <class Write>
+std::pair<double, double> timed_render(const spt::Document& doc, int threads, Write&& write) {
+    auto start = Clock::now();
+    spt::RenderOptions options;
+    options.threads = threads;
+    const spt::PlaneImage planes = spt::render_document(doc, options);
+    const double render_ms = ms_since(start);
+    start = Clock::now();
+    write(planes);
+    return {render_ms, ms_since(start)};
 }
 
 // --batch decides what the positional arguments are, so it is looked for before parsing.
@@ -79,16 +96,10 @@ void run_job(const spt::edit::Job& job, const std::vector<spt::edit::Script>& sc
         double write_ms = ms_since(start);
 
         double render_ms = 0, image_ms = 0;
-        if (!job.image.empty()) {
-            start = Clock::now();
-            spt::RenderOptions options;
-            options.threads = o.threads;
-            const spt::PlaneImage planes = spt::render_document(doc, options);
-            render_ms = ms_since(start);
-            start = Clock::now();
-            staged.push_back(spt::stage_document_image(job.image, doc, planes));
-            image_ms = ms_since(start);
-        }
+        if (!job.image.empty())
+            std::tie(render_ms, image_ms) = timed_render(doc, o.threads, [&](const spt::PlaneImage& planes) {
+                staged.push_back(spt::stage_document_image(job.image, doc, planes));
+            });
 
         start = Clock::now();
         commit_all(staged);
@@ -202,19 +213,11 @@ int main(int argc, char** argv) {
             if (!output.empty()) spt::write_container(doc, output, common.threads);
             const double write_ms = ms_since(start);
 
-            // The image write is timed apart: its first use loads the OpenImageIO module (with
-            // Debian's OIIO, ~260 shared libraries: ~0.33 s on a 2-core machine).
             double render_ms = 0, image_ms = 0;
-            if (!render_path.empty()) {
-                start = Clock::now();
-                spt::RenderOptions options;
-                options.threads = common.threads;
-                const spt::PlaneImage planes = spt::render_document(doc, options);
-                render_ms = ms_since(start);
-                start = Clock::now();
-                spt::write_document_image(render_path, doc, planes);
-                image_ms = ms_since(start);
-            }
+            if (!render_path.empty())
+                std::tie(render_ms, image_ms) = timed_render(doc, common.threads, [&](const spt::PlaneImage& planes) {
+                    spt::write_document_image(render_path, doc, planes);
+                });
             if (timing)
                 std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
                                             {"write_image", image_ms}}.dump() << "\n";
