@@ -112,15 +112,37 @@ Splines rebuild_splines(const Splines& s, std::size_t nodes, const Mask& drop, c
     return out;
 }
 
-// Per control point: 1 when its node is selected and it lies in the region.
+// Per control point: 1 when its node is selected and it lies in the region. The region test
+// is chosen once per call, so the loop over the points has no switch (and vectorizes).
 Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
     const Splines& s = ch.splines;
     Mask m(s.x.size(), 0);
-    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
-        if (!nodes[n]) continue;
-        const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
-        for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
-            m[i] = region.contains(s.x[i], s.y[i]);
+    // Raw pointers: a byte store may alias anything, so through the vectors every iteration
+    // would reload their data pointers.
+    const float* xs = s.x.data();
+    const float* ys = s.y.data();
+    std::uint8_t* out = m.data();
+    const auto mark = [&](auto&& inside) {
+        for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+            if (!nodes[n]) continue;
+            const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
+            for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
+                out[i] = inside(double(xs[i]), double(ys[i]));
+        }
+    };
+    switch (region.kind) {
+        case RegionKind::Everywhere: mark([](double, double) { return std::uint8_t{1}; }); break;
+        case RegionKind::Rect:
+            mark([x0 = region.x0, y0 = region.y0, x1 = region.x1, y1 = region.y1](double x, double y) {
+                return std::uint8_t((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1));
+            });
+            break;
+        case RegionKind::Circle:
+            mark([cx = region.cx, cy = region.cy, r2 = region.radius * region.radius](double x, double y) {
+                return std::uint8_t((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r2);
+            });
+            break;
+        case RegionKind::Polygon: mark([&](double x, double y) { return std::uint8_t(region.contains(x, y)); }); break;
     }
     return m;
 }
@@ -128,10 +150,13 @@ Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
 // Per spline: 1 when any of its control points is selected.
 Mask spline_mask(const Splines& s, const Mask& points) {
     Mask m(s.degree.size(), 0);
+    const std::uint32_t* cp = s.spline_cp_offset.data();
+    const std::uint8_t* in = points.data();
+    std::uint8_t* out = m.data();
     for (std::size_t k = 0; k < m.size(); ++k) {
         std::uint8_t any = 0;
-        for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) any |= points[i];
-        m[k] = any;
+        for (std::uint32_t i = cp[k]; i < cp[k + 1]; ++i) any |= in[i];
+        out[k] = any;
     }
     return m;
 }
