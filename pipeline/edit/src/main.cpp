@@ -7,6 +7,9 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <functional>
+#include <future>
+#include <memory>
 #include <iostream>
 #include <tuple>
 #include <utility>
@@ -15,6 +18,8 @@
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
 #include "spt/edit_batch.hpp"
+#include "spt/image_io.hpp"
+#include "spt/parallel.hpp"
 #include "spt/render_image.hpp"
 
 namespace {
@@ -68,20 +73,22 @@ void commit_all(const std::vector<spt::StagedFile>& staged) {
     }
 }
 
-// One job: every file is staged before any is committed, so a failure at any step leaves
-// nothing at the job's paths. The steps and their arguments are the single run's, so the
-// bytes are the same.
-void run_job(const spt::edit::Job& job, const std::vector<spt::edit::Script>& scripts, spt::edit::SourceCache& sources,
-             const BatchOptions& o) {
-    std::vector<spt::StagedFile> staged;
+// A job up to its rendered image: read, edit, the container staged, the render. Returns the
+// rest (stage the image, commit every file, the timing line), which the batch runs while the
+// next job is read and edited. Every file is staged before any is committed, so a failure at
+// any step leaves nothing at the job's paths. The steps and their arguments are the single
+// run's, so the bytes are the same.
+std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt::edit::Script>& scripts,
+                                spt::edit::SourceCache& sources, const BatchOptions& o) {
+    auto staged = std::make_shared<std::vector<spt::StagedFile>>();
     try {
         auto start = Clock::now();
-        spt::Document doc = spt::read_container(job.input);
+        auto doc = std::make_shared<spt::Document>(spt::read_container(job.input));
         const double read_ms = ms_since(start);
 
         start = Clock::now();
         for (const auto& script : scripts) {
-            const auto reports = spt::edit::apply_script(doc, script, sources);
+            const auto reports = spt::edit::apply_script(*doc, script, sources);
             if (o.report)
                 for (const auto& r : reports) {
                     nlohmann::json line = report_line(script, r);
@@ -92,38 +99,55 @@ void run_job(const spt::edit::Job& job, const std::vector<spt::edit::Script>& sc
         const double edit_ms = ms_since(start);
 
         start = Clock::now();
-        if (!job.output.empty()) staged.push_back(spt::stage_file(job.output, spt::serialize(doc, o.threads)));
-        double write_ms = ms_since(start);
+        if (!job.output.empty()) staged->push_back(spt::stage_file(job.output, spt::serialize(*doc, o.threads)));
+        const double write_ms = ms_since(start);
 
-        double render_ms = 0, image_ms = 0;
-        if (!job.image.empty())
-            std::tie(render_ms, image_ms) = timed_render(doc, o.threads, [&](const spt::PlaneImage& planes) {
-                staged.push_back(spt::stage_document_image(job.image, doc, planes));
-            });
-
-        start = Clock::now();
-        commit_all(staged);
-        staged.clear();
-        write_ms += ms_since(start);
-        if (o.timing)
-            std::cerr << nlohmann::json{{"input", job.input}, {"read", read_ms}, {"edit", edit_ms}, {"write", write_ms},
-                                        {"render", render_ms}, {"write_image", image_ms}}.dump() << "\n";
+        std::shared_ptr<const spt::PlaneImage> planes;
+        double render_ms = 0;
+        if (!job.image.empty()) {
+            start = Clock::now();
+            spt::RenderOptions options;
+            options.threads = o.threads;
+            planes = std::make_shared<const spt::PlaneImage>(spt::render_document(*doc, options));
+            render_ms = ms_since(start);
+        }
+        return [=, &job, &o] {
+            try {
+                auto start = Clock::now();
+                if (planes) staged->push_back(spt::stage_document_image(job.image, *doc, *planes));
+                const double image_ms = ms_since(start);
+                start = Clock::now();
+                commit_all(*staged);
+                staged->clear();
+                const double commit_ms = ms_since(start);
+                if (o.timing)
+                    std::cerr << nlohmann::json{{"input", job.input}, {"read", read_ms}, {"edit", edit_ms},
+                                                {"write", write_ms + commit_ms}, {"render", render_ms},
+                                                {"write_image", image_ms}}.dump() << "\n";
+            } catch (...) {
+                for (const auto& f : *staged) spt::discard_staged(f);
+                throw;
+            }
+        };
     } catch (...) {
-        for (const auto& f : staged) spt::discard_staged(f);
+        for (const auto& f : *staged) spt::discard_staged(f);
         throw;
     }
-    // A later job that pastes from the container just written must see the new bytes, as a
-    // separate run would.
-    if (!job.output.empty())
-        std::erase_if(sources.documents, [&](const auto& entry) {
-            std::error_code ec;
-            return std::filesystem::equivalent(entry.first, job.output, ec);
-        });
+}
+
+// Same file (or the same path where they do not exist yet; unsure counts as the same).
+bool same_file(const std::string& a, const std::string& b) {
+    std::error_code ea, eb;
+    const auto ca = std::filesystem::weakly_canonical(std::filesystem::absolute(a), ea);
+    const auto cb = std::filesystem::weakly_canonical(std::filesystem::absolute(b), eb);
+    return ea || eb || ca == cb;
 }
 
 // The whole batch: the list and the scripts are read and checked first (a bad line is a usage
 // error before any job runs); then each job runs, a failing one reported on one line while the
-// rest go on. The exit code is the first failure's.
+// rest go on. The exit code is the first failure's. With more than one thread, a job's image
+// is written (one core) while the next job is read and edited (another), unless that job
+// reads what this one writes.
 void run_batch(const std::string& list, const std::vector<std::string>& script_paths, const spt::CommonOptions& common,
                const BatchOptions& o) {
     if (list == "-" && std::find(script_paths.begin(), script_paths.end(), "-") != script_paths.end())
@@ -133,26 +157,79 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
     if (jobs.empty()) spt::fail(spt::kExitNoInput, shown + ": no jobs (every line is blank or a comment)");
     std::vector<spt::edit::Script> scripts;
     for (const auto& s : script_paths) scripts.push_back(spt::edit::read_script(s));
+    std::vector<std::string> paste_sources;
+    for (const auto& script : scripts)
+        for (const auto& op : script.operations)
+            if (!op.source.empty()) paste_sources.push_back(op.source);
+    const bool overlap = spt::resolve_threads(o.threads) > 1;
+    // May `next` be read while `job`'s files are still being written?
+    const auto independent = [&](const spt::edit::Job& job, const spt::edit::Job& next) {
+        if (!overlap) return false;
+        if (job.output.empty()) return true;
+        if (same_file(job.output, next.input)) return false;
+        return std::none_of(paste_sources.begin(), paste_sources.end(),
+                            [&](const std::string& src) { return same_file(job.output, src); });
+    };
 
     spt::edit::SourceCache sources;  // paste sources: read-only, loaded once for every job
     std::size_t failed = 0;
     int first_code = 0;
     std::string first_where;
-    for (const auto& job : jobs) {
-        try {
-            run_job(job, scripts, sources, o);
-        } catch (const std::exception&) {
-            const spt::Failure f = spt::current_failure();
-            const std::string where = shown + ":" + std::to_string(job.line);
-            // Most messages start with the path they are about; the input is named once.
-            const bool names_input = f.message.starts_with(job.input + ": ");
-            std::cerr << "splinetree-edit: " << where << ": " << (names_input ? "" : job.input + ": ") << f.message << "\n";
-            if (failed++ == 0) {
-                first_code = f.exit_code;
-                first_where = where;
-            }
+    const auto report_failure = [&](const spt::edit::Job& job) {
+        const spt::Failure f = spt::current_failure();
+        const std::string where = shown + ":" + std::to_string(job.line);
+        // Most messages start with the path they are about; the input is named once.
+        const bool names_input = f.message.starts_with(job.input + ": ");
+        std::cerr << "splinetree-edit: " << where << ": " << (names_input ? "" : job.input + ": ") << f.message << "\n";
+        if (failed++ == 0) {
+            first_code = f.exit_code;
+            first_where = where;
         }
+    };
+    // The image module's load (~0.3 s of dynamic linking) overlaps the first job's read and
+    // edit; a failure to load is reported by the first image write.
+    std::future<void> module;
+    if (overlap && std::any_of(jobs.begin(), jobs.end(), [](const spt::edit::Job& j) { return !j.image.empty(); }))
+        module = std::async(std::launch::async, [] {
+            try {
+                spt::load_image_module();
+            } catch (...) {
+            }
+        });
+    std::future<void> writing;  // the image write and commit of jobs[writing_job]
+    std::size_t writing_job = 0;
+    // Waits for the job being written; reports its failure, in job order.
+    const auto settle = [&] {
+        if (!writing.valid()) return;
+        const spt::edit::Job& job = jobs[writing_job];
+        try {
+            writing.get();
+        } catch (const std::exception&) {
+            report_failure(job);
+        }
+        // A later job that pastes from the container just written must see the new bytes, as a
+        // separate run would.
+        if (!job.output.empty())
+            std::erase_if(sources.documents, [&](const auto& entry) {
+                std::error_code ec;
+                return std::filesystem::equivalent(entry.first, job.output, ec);
+            });
+    };
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        if (writing.valid() && !independent(jobs[writing_job], jobs[i])) settle();
+        std::function<void()> rest;
+        try {
+            rest = start_job(jobs[i], scripts, sources, o);
+        } catch (const std::exception&) {
+            settle();
+            report_failure(jobs[i]);
+            continue;
+        }
+        settle();
+        writing = std::async(overlap ? std::launch::async : std::launch::deferred, std::move(rest));
+        writing_job = i;
     }
+    settle();
     if (failed > 0)
         throw spt::Error(first_code, std::to_string(failed) + " of " + std::to_string(jobs.size()) +
                                          (jobs.size() == 1 ? " job" : " jobs") + " failed (the first: " + first_where + ")");
