@@ -53,8 +53,6 @@ int clamp_round(double v, int max_value) {
 
 }  // namespace
 
-void load_image_module() { backend(); }
-
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr) {
     const double half = (max_value + 1) / 2.0;
     y = static_cast<std::uint16_t>(clamp_round(0.299 * r + 0.587 * g + 0.114 * b, max_value));

@@ -18,7 +18,6 @@
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
 #include "spt/edit_batch.hpp"
-#include "spt/image_io.hpp"
 #include "spt/parallel.hpp"
 #include "spt/render_image.hpp"
 
@@ -186,16 +185,6 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
             first_where = where;
         }
     };
-    // The image module's load (~0.3 s of dynamic linking) overlaps the first job's read and
-    // edit; a failure to load is reported by the first image write.
-    std::future<void> module;
-    if (overlap && std::any_of(jobs.begin(), jobs.end(), [](const spt::edit::Job& j) { return !j.image.empty(); }))
-        module = std::async(std::launch::async, [] {
-            try {
-                spt::load_image_module();
-            } catch (...) {
-            }
-        });
     std::future<void> writing;  // the image write and commit of jobs[writing_job]
     std::size_t writing_job = 0;
     // Waits for the job being written; reports its failure, in job order.

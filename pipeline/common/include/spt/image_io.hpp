@@ -52,11 +52,6 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
                        double float_lo = 0.0, double float_hi = 1.0, bool from_float = false);
 
-// Loads the image module now (it is otherwise loaded by the first read or write): a batch
-// starts it on a spare thread, beside work that needs no image I/O. Throws as the first image
-// call would when the module cannot be loaded.
-void load_image_module();
-
 // The colour transforms (exposed for tests): full-range JPEG YCbCr at `max_value` (255 or 65535).
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr);
 void ycbcr_to_rgb(int y, int cb, int cr, int max_value, std::uint16_t& r, std::uint16_t& g, std::uint16_t& b);
