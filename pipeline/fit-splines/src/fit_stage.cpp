@@ -83,34 +83,29 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
             fail(kExitData, "channel " + channel.name +
                                 " has no skeletons: run `splinetree skeletonize` first (fit-splines needs SKEL)");
         const Skeletons& skel = channel.skeletons;
-        const std::size_t n = channel.tree.size();
+        const std::size_t n = channel.tree.size(), branches = branch_total(skel);
         const int workers = resolve_threads(threads);
         const std::vector<std::uint32_t> first_copy = first_identical_branch(skel, workers);
-        // Per node, its splines and where each of its branches' splines start in that list.
-        std::vector<SplineList> per_node(n);
-        std::vector<std::uint32_t> branch_spline_begin(branch_total(skel) + 1, 0);
+        // Branches, not nodes, are the work items: one big node's branches would otherwise run
+        // on one core. Each worker appends to its own list; per branch, which list and where.
+        std::vector<SplineList> per_worker(static_cast<std::size_t>(workers));
+        std::vector<std::uint32_t> branch_worker(branches, 0), branch_begin(branches, 0), branch_end(branches, 0);
         std::vector<FitScratch> scratch(static_cast<std::size_t>(workers));
-        parallel_for(n, workers, [&](int w, std::size_t node) {
-            for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b) {
-                branch_spline_begin[b] = std::uint32_t(per_node[node].size());
-                if (first_copy[b] != b) continue;  // fitted once, at its first copy
+        parallel_for(
+            branches, workers,
+            [&](int w, std::size_t b) {
+                if (first_copy[b] != b) return;  // fitted once, at its first copy
+                SplineList& out = per_worker[std::size_t(w)];
+                branch_worker[b] = std::uint32_t(w);
+                branch_begin[b] = std::uint32_t(out.size());
                 const std::uint32_t first = skel.branch_point_offset[b];
                 const std::size_t count = skel.branch_point_offset[b + 1] - first;
-                fit_branch(&skel.x[first], &skel.y[first], &skel.r[first], count, fit, scratch[std::size_t(w)],
-                           per_node[node]);
-            }
-        });
+                fit_branch(&skel.x[first], &skel.y[first], &skel.r[first], count, fit, scratch[std::size_t(w)], out);
+                branch_end[b] = std::uint32_t(out.size());
+            },
+            16);
         // Every node's branches in order, each from the list that fitted it: the same splines
-        // (fit_branch is a pure function of the samples) as fitting every copy.
-        std::vector<std::uint32_t> branch_node(branch_total(skel));
-        for (std::size_t node = 0; node < n; ++node)
-            for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b)
-                branch_node[b] = std::uint32_t(node);
-        const auto spline_end = [&](std::uint32_t b) {
-            const std::uint32_t node = branch_node[b];
-            return b + 1 < skel.node_branch_offset[node + 1] ? branch_spline_begin[b + 1]
-                                                             : std::uint32_t(per_node[node].size());
-        };
+        // (fit_branch is a pure function of the samples) whatever the thread count.
         Splines& spl = channel.splines;
         spl = {};
         spl.node_spline_offset.assign(n + 1, 0);
@@ -118,8 +113,8 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
         for (std::size_t node = 0; node < n; ++node) {
             for (std::uint32_t b = skel.node_branch_offset[node]; b < skel.node_branch_offset[node + 1]; ++b) {
                 const std::uint32_t src = first_copy[b];
-                const SplineList& s = per_node[branch_node[src]];
-                for (std::uint32_t k = branch_spline_begin[src]; k < spline_end(src); ++k) {
+                const SplineList& s = per_worker[branch_worker[src]];
+                for (std::uint32_t k = branch_begin[src]; k < branch_end[src]; ++k) {
                     spl.degree.push_back(s.degree[k]);
                     const std::uint32_t c0 = s.spline_cp_offset[k], c1 = s.spline_cp_offset[k + 1];
                     spl.x.insert(spl.x.end(), s.x.begin() + c0, s.x.begin() + c1);
