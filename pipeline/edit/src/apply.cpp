@@ -112,8 +112,7 @@ Splines rebuild_splines(const Splines& s, std::size_t nodes, const Mask& drop, c
     return out;
 }
 
-// Per control point: 1 when its node is selected and it lies in the region. The region test
-// is chosen once per call, so the loop over the points has no switch (and vectorizes).
+// Per control point: 1 when its node is selected and it lies in the region.
 Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
     const Splines& s = ch.splines;
     Mask m(s.x.size(), 0);
@@ -122,27 +121,11 @@ Mask point_mask(const Channel& ch, const Mask& nodes, const Region& region) {
     const float* xs = s.x.data();
     const float* ys = s.y.data();
     std::uint8_t* out = m.data();
-    const auto mark = [&](auto&& inside) {
-        for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
-            if (!nodes[n]) continue;
-            const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
-            for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
-                out[i] = inside(double(xs[i]), double(ys[i]));
-        }
-    };
-    switch (region.kind) {
-        case RegionKind::Everywhere: mark([](double, double) { return std::uint8_t{1}; }); break;
-        case RegionKind::Rect:
-            mark([x0 = region.x0, y0 = region.y0, x1 = region.x1, y1 = region.y1](double x, double y) {
-                return std::uint8_t((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1));
-            });
-            break;
-        case RegionKind::Circle:
-            mark([cx = region.cx, cy = region.cy, r2 = region.radius * region.radius](double x, double y) {
-                return std::uint8_t((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r2);
-            });
-            break;
-        case RegionKind::Polygon: mark([&](double x, double y) { return std::uint8_t(region.contains(x, y)); }); break;
+    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+        if (!nodes[n]) continue;
+        const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[n + 1]];
+        for (std::uint32_t i = s.spline_cp_offset[s.node_spline_offset[n]]; i < end; ++i)
+            out[i] = region.contains(xs[i], ys[i]);
     }
     return m;
 }
