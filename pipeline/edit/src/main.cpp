@@ -9,10 +9,8 @@
 #include <filesystem>
 #include <functional>
 #include <future>
-#include <memory>
 #include <iostream>
-#include <tuple>
-#include <utility>
+#include <memory>
 
 #include "spt/cli.hpp"
 #include "spt/container.hpp"
@@ -30,19 +28,10 @@ nlohmann::json report_line(const spt::edit::Script& script, const spt::edit::Ope
             {"splines", r.splines_touched}, {"nodes_added", r.nodes_added}};
 }
 
-// Renders doc and hands the planes to `write`: {render ms, write ms}. The image write is timed
-// apart: its first use loads the OpenImageIO module (with Debian's OIIO, ~260 shared
-// libraries: ~0.3 s on a 2-core machine).
-template <class Write>
-std::pair<double, double> timed_render(const spt::Document& doc, int threads, Write&& write) {
-    auto start = Clock::now();
+spt::PlaneImage render(const spt::Document& doc, int threads) {
     spt::RenderOptions options;
     options.threads = threads;
-    const spt::PlaneImage planes = spt::render_document(doc, options);
-    const double render_ms = ms_since(start);
-    start = Clock::now();
-    write(planes);
-    return {render_ms, ms_since(start)};
+    return spt::render_document(doc, options);
 }
 
 // --batch decides what the positional arguments are, so it is looked for before parsing.
@@ -105,9 +94,7 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
         double render_ms = 0;
         if (!job.image.empty()) {
             start = Clock::now();
-            spt::RenderOptions options;
-            options.threads = o.threads;
-            planes = std::make_shared<const spt::PlaneImage>(spt::render_document(*doc, options));
+            planes = std::make_shared<const spt::PlaneImage>(render(*doc, o.threads));
             render_ms = ms_since(start);
         }
         return [=, &job, &o] {
@@ -279,11 +266,17 @@ int main(int argc, char** argv) {
             if (!output.empty()) spt::write_container(doc, output, common.threads);
             const double write_ms = ms_since(start);
 
+            // The image write is timed apart: its first use loads the OpenImageIO module (with
+            // Debian's OIIO, ~260 shared libraries: ~0.3 s on a 2-core machine).
             double render_ms = 0, image_ms = 0;
-            if (!render_path.empty())
-                std::tie(render_ms, image_ms) = timed_render(doc, common.threads, [&](const spt::PlaneImage& planes) {
-                    spt::write_document_image(render_path, doc, planes);
-                });
+            if (!render_path.empty()) {
+                start = Clock::now();
+                const spt::PlaneImage planes = render(doc, common.threads);
+                render_ms = ms_since(start);
+                start = Clock::now();
+                spt::write_document_image(render_path, doc, planes);
+                image_ms = ms_since(start);
+            }
             if (timing)
                 std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
                                             {"write_image", image_ms}}.dump() << "\n";
