@@ -149,15 +149,15 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
     const NodeArrays& t = ch.tree;
     if (!ch.has_splines || t.parent.size() != nodes || paints.size() != nodes || t.child_offset.size() != nodes + 1 ||
         !std::is_sorted(sp.node_spline_offset.begin(), sp.node_spline_offset.end()) ||
-        !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size())
-        return skip;  // nothing to share (or node spline ranges that overlap: no skipping then)
+        !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size() ||
+        sp.node_spline_offset.back() > sp.degree.size())
+        return skip;  // nothing to share (or malformed ranges: no skipping; the sampler reports them)
     // Per painted node, an open-addressing table of its splines by hash (a power of two of at
     // least twice as many slots as splines; kEmpty marks a free slot).
     constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
     std::vector<std::uint64_t> hash(sp.degree.size());
     std::vector<std::size_t> table_offset(nodes + 1, 0);
     for (std::size_t n = 0; n < nodes; ++n) {
-        if (paints[n]) detail::check_node(sp, static_cast<std::uint32_t>(n));
         const std::size_t count = paints[n] ? sp.node_spline_offset[n + 1] - sp.node_spline_offset[n] : 0;
         table_offset[n + 1] = table_offset[n] + (count == 0 ? 0 : std::bit_ceil(2 * count));
     }
@@ -166,6 +166,7 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
         nodes, threads,
         [&](int, std::size_t n) {
             if (!paints[n]) return;
+            detail::check_node(sp, static_cast<std::uint32_t>(n));  // control-point offsets, before hashing
             std::uint32_t* slots = table.data() + table_offset[n];
             const std::size_t mask = table_offset[n + 1] - table_offset[n] - 1;
             for (std::uint32_t s = sp.node_spline_offset[n]; s < sp.node_spline_offset[n + 1]; ++s) {
