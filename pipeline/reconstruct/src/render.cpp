@@ -98,21 +98,20 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
 namespace {
 
 // Hash of a spline's degree, point count and end control points (equal splines, equal hashes;
-// same_spline settles the rest).
+// same_spline settles the rest). The words are multiplied independently, then mixed once.
 std::uint64_t spline_hash(const Splines& sp, std::uint32_t s) {
-    auto mix = [](std::uint64_t h, std::uint32_t v) {
-        h = (h ^ v) * 0x9E3779B97F4A7C15ull;
-        return h ^ (h >> 29);
-    };
     const std::uint32_t a = sp.spline_cp_offset[s], b = sp.spline_cp_offset[s + 1];
-    std::uint64_t h = mix(0x243F6A8885A308D3ull, sp.degree[s] | (b - a) << 8);
-    if (b == a) return h;
-    for (const std::uint32_t i : {a, b - 1}) {
-        h = mix(h, std::bit_cast<std::uint32_t>(sp.x[i]));
-        h = mix(h, std::bit_cast<std::uint32_t>(sp.y[i]));
-        h = mix(h, std::bit_cast<std::uint32_t>(sp.r[i]));
+    std::uint64_t h = (std::uint64_t{sp.degree[s]} | std::uint64_t{b - a} << 8) * 0x243F6A8885A308D3ull;
+    if (b != a) {
+        auto bits = [](float v) { return std::uint64_t{std::bit_cast<std::uint32_t>(v)}; };
+        const std::uint32_t e = b - 1;
+        h ^= (bits(sp.x[a]) << 32 | bits(sp.y[a])) * 0x9E3779B97F4A7C15ull;
+        h ^= (bits(sp.r[a]) << 32 | bits(sp.x[e])) * 0xC2B2AE3D27D4EB4Full;
+        h ^= (bits(sp.y[e]) << 32 | bits(sp.r[e])) * 0x165667B19E3779F9ull;
     }
-    return h;
+    h ^= h >> 29;
+    h *= 0xBF58476D1CE4E5B9ull;
+    return h ^ (h >> 32);
 }
 
 // row[x] = max(row[x], key) over [0, n): vectorized with AVX2 where the CPU has it (SSE2 has no
@@ -152,61 +151,60 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
         !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size() ||
         sp.node_spline_offset.back() > sp.degree.size())
         return skip;  // nothing to share (or malformed ranges: no skipping; the sampler reports them)
-    // Per painted node, an open-addressing table of its splines by hash (a power of two of at
-    // least twice as many slots as splines; kEmpty marks a free slot).
+    // Every painted spline's hash; then per painted node n an open-addressing table of its own
+    // splines (a power of two of at least twice as many slots; kEmpty marks a free slot) in which
+    // the splines of n's later painted neighbours are looked up. In a tree painted in level
+    // order those are n's children, so each spline is looked up once, in its parent's table.
+    // Each node writes only its own flags, so nodes run in parallel.
     constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
     std::vector<std::uint64_t> hash(sp.degree.size());
-    std::vector<std::size_t> table_offset(nodes + 1, 0);
-    for (std::size_t n = 0; n < nodes; ++n) {
-        const std::size_t count = paints[n] ? sp.node_spline_offset[n + 1] - sp.node_spline_offset[n] : 0;
-        table_offset[n + 1] = table_offset[n] + (count == 0 ? 0 : std::bit_ceil(2 * count));
-    }
-    std::vector<std::uint32_t> table(table_offset[nodes], kEmpty);
     parallel_for(
         nodes, threads,
         [&](int, std::size_t n) {
             if (!paints[n]) return;
             detail::check_node(sp, static_cast<std::uint32_t>(n));  // control-point offsets, before hashing
-            std::uint32_t* slots = table.data() + table_offset[n];
-            const std::size_t mask = table_offset[n + 1] - table_offset[n] - 1;
-            for (std::uint32_t s = sp.node_spline_offset[n]; s < sp.node_spline_offset[n + 1]; ++s) {
+            for (std::uint32_t s = sp.node_spline_offset[n]; s < sp.node_spline_offset[n + 1]; ++s)
                 hash[s] = spline_hash(sp, s);
-                std::size_t at = hash[s] & mask;
-                while (slots[at] != kEmpty) at = (at + 1) & mask;
-                slots[at] = s;
-            }
         },
         64);
     auto later = [&](std::size_t a, std::size_t b) {  // a after b in painting order
         const std::uint32_t ka = level_key(ch.kind, t.level[a]), kb = level_key(ch.kind, t.level[b]);
         return ka != kb ? ka > kb : a > b;
     };
-    // Flags the splines of n that node m (a painted neighbour painted later) also holds. Each
-    // node writes only its own flags, so nodes run in parallel.
-    auto skip_shared = [&](std::size_t n, std::size_t m) {
-        const std::uint32_t* slots = table.data() + table_offset[m];
-        const std::size_t size = table_offset[m + 1] - table_offset[m];
-        if (size == 0) return;
-        const std::size_t mask = size - 1;
-        for (std::uint32_t a = sp.node_spline_offset[n]; a < sp.node_spline_offset[n + 1]; ++a) {
-            if (skip[a]) continue;
-            for (std::size_t at = hash[a] & mask; slots[at] != kEmpty; at = (at + 1) & mask)
-                if (hash[slots[at]] == hash[a] && same_spline(sp, a, slots[at])) {
-                    skip[a] = 1;
-                    break;
-                }
-        }
-    };
     parallel_for(
         nodes, threads,
         [&](int, std::size_t n) {
             if (n == 0 || !paints[n]) return;
-            const std::size_t p = t.parent[n];
-            if (p < nodes && paints[p] && later(p, n)) skip_shared(n, p);
-            for (std::uint32_t i = t.child_offset[n]; i < t.child_offset[n + 1]; ++i) {
-                const std::size_t c = t.children[i];
-                if (c < nodes && paints[c] && later(c, n)) skip_shared(n, c);
-            }
+            const std::uint32_t first = sp.node_spline_offset[n], last = sp.node_spline_offset[n + 1];
+            if (first == last) return;
+            // Slots hold a spline and its hash's high half, so a probe reads no other array.
+            struct Slot {
+                std::uint32_t spline, tag;
+            };
+            thread_local std::vector<Slot> slots;
+            std::size_t mask = 0;
+            // Flags the splines of n that the later painted neighbour m also holds.
+            auto skip_shared = [&](std::size_t m) {
+                if (m >= nodes || !paints[m] || !later(m, n)) return;
+                if (mask == 0) {  // n's table, built for its first later neighbour
+                    slots.assign(std::bit_ceil(2 * std::size_t(last - first)), Slot{kEmpty, 0});
+                    mask = slots.size() - 1;
+                    for (std::uint32_t a = first; a < last; ++a) {
+                        std::size_t at = hash[a] & mask;
+                        while (slots[at].spline != kEmpty) at = (at + 1) & mask;
+                        slots[at] = {a, static_cast<std::uint32_t>(hash[a] >> 32)};
+                    }
+                }
+                for (std::uint32_t b = sp.node_spline_offset[m]; b < sp.node_spline_offset[m + 1]; ++b) {
+                    const std::uint32_t tag = static_cast<std::uint32_t>(hash[b] >> 32);
+                    for (std::size_t at = hash[b] & mask; slots[at].spline != kEmpty; at = (at + 1) & mask) {
+                        const std::uint32_t a = slots[at].spline;
+                        if (slots[at].tag == tag && !skip[a] && same_spline(sp, a, b)) skip[a] = 1;
+                    }
+                }
+            };
+            skip_shared(t.parent[n]);
+            for (std::uint32_t i = t.child_offset[n]; i < t.child_offset[n + 1]; ++i) skip_shared(t.children[i]);
         },
         64);
     return skip;
