@@ -452,8 +452,13 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
         pixel_node.resize(n);
     }
     NodeArrays& t = result.nodes;
+    // The gathers below read the nodes in random order: each loop prefetches kAhead nodes on.
+    constexpr std::uint32_t kAhead = 16;
     reserve_huge(t.parent, count);
-    for (std::uint32_t r = 0; r < count; ++r) t.parent.push_back(rank[f.parent[order[r]]]);
+    for (std::uint32_t r = 0; r < count; ++r) {
+        if (r + kAhead < count) __builtin_prefetch(&f.parent[order[r + kAhead]]);
+        t.parent.push_back(rank[f.parent[order[r]]]);
+    }
     f.parent.release();
     rank.release();
     reserve_huge(t.level, count);
@@ -464,6 +469,7 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     reserve_huge(t.area, count);
     reserve_huge(t.perimeter, count);
     for (std::uint32_t r = 0; r < count; ++r) {
+        if (r + kAhead < count) __builtin_prefetch(&f.size[order[r + kAhead]]);
         const Size z = f.size[order[r]];
         t.area.push_back(z.area);
         t.perimeter.push_back(z.perimeter);
@@ -475,6 +481,7 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     reserve_huge(t.x1, count);
     reserve_huge(t.y1, count);
     for (std::uint32_t r = 0; r < count; ++r) {
+        if (r + kAhead < count) __builtin_prefetch(&f.box[order[r + kAhead]]);
         const Box z = f.box[order[r]];
         t.x0.push_back(z.x0 - 1);
         t.y0.push_back(z.y0 - 1);
