@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "paint_rules.hpp"  // detail::repeated_splines (white-box: the flags, not only the image)
 #include "spt/errors.hpp"
 #include "spt/render.hpp"
 #include "synthetic.hpp"
@@ -327,6 +328,47 @@ TEST(RenderChannel, SplinesRepeatedInParentAndChildStayExact) {
             ASSERT_EQ(render_channel(ch, 72, 64), naive_render_channel(ch, 72, 64)) << "trial " << trial;
         }
     }
+}
+
+TEST(RenderChannel, RepeatedSplinesFlagsExactlyTheEarlierCopies) {
+    // Which copies the painter skips: a copy is skipped when a painted parent or child holds the
+    // same spline and paints later. The image test above cannot tell a painter that skips
+    // nothing (only slower) from this one.
+    std::mt19937 rng(9);
+    const auto a = test::random_cps(rng, 3, 30, 30, 9.f, 1.f, 6.f, 3);
+    const auto b = test::random_cps(rng, 2, 50, 40, 9.f, 0.f, 4.f, 2);
+    Channel ch;
+    ch.kind = TreeKind::Max;
+    ch.has_splines = true;
+    ch.tree.parent = {0, 0, 1, 2, 1};
+    ch.tree.level = {10, 90, 110, 130, 150};
+    begin_node(ch.splines);  // root
+    begin_node(ch.splines);  // 1: a, b (splines 0, 1)
+    add_spline(ch.splines, 3, a);
+    add_spline(ch.splines, 2, b);
+    begin_node(ch.splines);  // 2: a, other (2, 3)
+    add_spline(ch.splines, 3, a);
+    add_spline(ch.splines, 3, test::random_cps(rng, 3, 40, 20, 6.f, 1.f, 3.f, 2));
+    begin_node(ch.splines);  // 3: a twice (4, 5)
+    add_spline(ch.splines, 3, a);
+    add_spline(ch.splines, 3, a);
+    begin_node(ch.splines);  // 4: b (6)
+    add_spline(ch.splines, 2, b);
+    build_children(ch.tree);
+    std::vector<std::uint8_t> paints = {0, 1, 1, 1, 1};
+    using Flags = std::vector<std::uint8_t>;
+    EXPECT_EQ(detail::repeated_splines(ch, paints, 2), (Flags{1, 1, 1, 0, 0, 0, 0}));
+    // Node 3 not painted: node 2 keeps its copy of a.
+    paints[3] = 0;
+    EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{1, 1, 0, 0, 0, 0, 0}));
+    // A parent painted after its child (levels out of tree order, as after an edit): the
+    // child's copy goes.
+    paints[3] = 1;
+    ch.tree.level[1] = 200;
+    EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{0, 0, 1, 0, 0, 0, 1}));
+    // Equal levels: the later index paints later.
+    ch.tree.level = {10, 90, 90, 90, 90};
+    EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{1, 1, 1, 0, 0, 0, 0}));
 }
 
 TEST(RenderChannel, NonMonotoneLevelsStillPainterExact) {
