@@ -75,15 +75,18 @@ struct Document {
     double quant_step = 0.125;
 };
 
-// Rebuild child_offset/children from parent (stable: ascending child index).
+// Rebuild child_offset/children from parent (stable: ascending child index). The counts go two
+// places up, so that after the prefix sums child_offset[p + 1] is where p's children start; the
+// fill moves it to where they end, which is its final value (no cursor array).
 inline void build_children(NodeArrays& tree) {
     const std::size_t n = tree.size();
-    tree.child_offset.assign(n + 1, 0);
-    for (std::size_t i = 1; i < n; ++i) ++tree.child_offset[tree.parent[i] + 1];
-    for (std::size_t i = 0; i < n; ++i) tree.child_offset[i + 1] += tree.child_offset[i];
-    tree.children.assign(n > 0 ? n - 1 : 0, 0);
-    std::vector<std::uint32_t> fill(tree.child_offset.begin(), tree.child_offset.end() - 1);
-    for (std::size_t i = 1; i < n; ++i) tree.children[fill[tree.parent[i]]++] = static_cast<std::uint32_t>(i);
+    tree.child_offset.assign(n + 2, 0);
+    for (std::size_t i = 1; i < n; ++i) ++tree.child_offset[tree.parent[i] + 2];
+    for (std::size_t i = 2; i < n + 2; ++i) tree.child_offset[i] += tree.child_offset[i - 1];
+    tree.children.resize(n > 0 ? n - 1 : 0);
+    for (std::size_t i = 1; i < n; ++i)
+        tree.children[tree.child_offset[tree.parent[i] + 1]++] = static_cast<std::uint32_t>(i);
+    tree.child_offset.pop_back();
 }
 
 }  // namespace spt

@@ -493,7 +493,7 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     reserve_huge(t.depth, count);
     t.depth.push_back(0);
     for (std::uint32_t i = 1; i < count; ++i) t.depth.push_back(t.depth[t.parent[i]] + 1);
-    reserve_huge(t.child_offset, std::size_t(count) + 1);  // build_children assigns into these
+    reserve_huge(t.child_offset, std::size_t(count) + 2);  // build_children assigns into these (one spare)
     reserve_huge(t.children, count - 1);
     build_children(t);
     result.pixel_node = std::move(pixel_node);
