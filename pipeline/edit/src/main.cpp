@@ -121,12 +121,13 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
     }
 }
 
-// Same file (or the same path where they do not exist yet; unsure counts as the same).
+// Same file (hard links included), or the same path where they do not exist yet; unsure counts
+// as the same.
 bool same_file(const std::string& a, const std::string& b) {
-    std::error_code ea, eb;
+    std::error_code ea, eb, ee;
     const auto ca = std::filesystem::weakly_canonical(std::filesystem::absolute(a), ea);
     const auto cb = std::filesystem::weakly_canonical(std::filesystem::absolute(b), eb);
-    return ea || eb || ca == cb;
+    return ea || eb || ca == cb || std::filesystem::equivalent(a, b, ee);
 }
 
 // The whole batch: the list and the scripts are read and checked first (a bad line is a usage
@@ -186,10 +187,7 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
         // A later job that pastes from the container just written must see the new bytes, as a
         // separate run would.
         if (!job.output.empty())
-            std::erase_if(sources.documents, [&](const auto& entry) {
-                std::error_code ec;
-                return std::filesystem::equivalent(entry.first, job.output, ec);
-            });
+            std::erase_if(sources.documents, [&](const auto& entry) { return same_file(entry.first, job.output); });
     };
     for (std::size_t i = 0; i < jobs.size(); ++i) {
         if (writing.valid() && !independent(jobs[writing_job], jobs[i])) settle();
