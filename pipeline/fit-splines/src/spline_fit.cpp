@@ -732,11 +732,8 @@ struct Fitter {
                 spass = spass < cap ? search(spass + 1, sfail) : 0;
             }
             if (spass) {
-                // One control point fewer may do with corrected parameters.
-                if (sfail > p && sfail >= 3 && corrected_fit(a, b, p, sfail, 1)) {
-                    emit(p, s.cx, s.cy, s.cr, sfail, m);
-                    return;
-                }
+                // (Retrying one control point fewer with corrected parameters saved 0.4% of the
+                // control points on camera for 13% of the fit time: not done.)
                 emit(p, s.kx, s.ky, s.kr, spass, m);
                 return;
             }
