@@ -181,6 +181,16 @@ Projection project(const CurvePolys& c, double sx, double sy, double t0, int ste
     }
 }
 
+// The curve's radius at t, exactly as project() reports it for a projection at t.
+double radius_at(const CurvePolys& c, double t) {
+    switch (c.p) {
+        case 0: return c.eval<0>(t).r;
+        case 1: return c.eval<1>(t).r;
+        case 2: return c.eval<2>(t).r;
+        default: return c.eval<3>(t).r;
+    }
+}
+
 // Per sample segment, the constants of Fitter::segment_gap, computed once per branch (every trial
 // of every piece measures against the same segments). Along the unit direction (ux, uy),
 // rho(u) = r_i + slope * u; the stationary point of |Q - P(u)| - rho(u) lies shift * h beyond the
@@ -298,6 +308,17 @@ struct Fitter {
     // Least-squares control points for samples [a, b] with parameters tparam, end points fixed.
     void solve(std::size_t a, std::size_t b, int p, int ncp) {
         assert(ncp > p && p >= 1 && static_cast<std::size_t>(ncp) <= b - a + 1);
+        const bool chord = tparam == s.t.data();
+        const std::size_t slot = static_cast<std::size_t>(ncp);
+        if (chord && slot < s.solved.size() && s.solved[slot].piece == s.piece && s.solved[slot].degree == p) {
+            const FitScratch::SolvedTrial& known = s.solved[slot];
+            s.cx = known.x;
+            s.cy = known.y;
+            s.cr = known.r;
+            s.current = ncp;
+            return;
+        }
+        s.current = -1;
         s.cx.resize(ncp);
         s.cy.resize(ncp);
         s.cr.resize(ncp);
@@ -309,7 +330,10 @@ struct Fitter {
         s.cy[last] = static_cast<float>(s.py[b]);
         s.cr[last] = static_cast<float>(s.pr[b]);
         const int u = ncp - 2;  // unknowns: control points 1 .. ncp - 2
-        if (u <= 0) return;
+        if (u <= 0) {
+            keep_solution(chord, p, ncp);
+            return;
+        }
         const int w = p + 1;
         s.band.assign(static_cast<std::size_t>(u) * w, 0.0);  // (row j, col j - d) at j * w + d
         s.bx.assign(u, 0.0);
@@ -371,6 +395,21 @@ struct Fitter {
             s.cy[j + 1] = static_cast<float>(std::clamp(qy, -big, big));
             s.cr[j + 1] = static_cast<float>(std::clamp(qr, 0.0, big));
         }
+        keep_solution(chord, p, ncp);
+    }
+
+    void keep_solution(bool chord, int p, int ncp) {
+        if (!chord) return;
+        const std::size_t slot = static_cast<std::size_t>(ncp);
+        if (s.solved.size() <= slot) s.solved.resize(slot + 1);
+        FitScratch::SolvedTrial& known = s.solved[slot];
+        known.piece = s.piece;
+        known.projected = 0;
+        known.degree = p;
+        known.x = s.cx;
+        known.y = s.cy;
+        known.r = s.cr;
+        s.current = ncp;
     }
 
     // Line from the first to the last sample of [a, b] into s.cx/cy/cr (degree 1, 2 points).
@@ -387,9 +426,26 @@ struct Fitter {
         const double tol2 = prm.tolerance_px * prm.tolerance_px;
         double worst2 = 0.0;
         const std::size_t m = b - a + 1;
+        // The trial's curve points are those of a kept solve: reuse its recorded projections,
+        // or record them if this scan runs over every sample.
+        FitScratch::SolvedTrial* known = tparam == s.t.data() && s.current == ncp ? &s.solved[static_cast<std::size_t>(ncp)] : nullptr;
+        const bool reuse = known != nullptr && known->projected == s.piece;
+        if (known != nullptr && !reuse) {
+            known->t.resize(m);
+            known->d2.resize(m);
+        }
         for (std::size_t i = 0; i < m; ++i) {
             ++s.work;
-            const Projection pj = project(c, s.px[a + i], s.py[a + i], tparam[i], 4);
+            Projection pj;
+            if (reuse) {
+                pj = {known->t[i], known->d2[i], radius_at(c, known->t[i])};
+            } else {
+                pj = project(c, s.px[a + i], s.py[a + i], tparam[i], 4);
+                if (known != nullptr) {
+                    known->t[i] = pj.t;
+                    known->d2[i] = pj.d2;
+                }
+            }
             if (record) s.tp[i] = pj.t;
             const double d2 = pj.d2;
             const double er = std::abs(pj.r - s.pr[a + i]);
@@ -406,6 +462,7 @@ struct Fitter {
             }
         }
         st.max_position_error = std::sqrt(worst2);
+        if (known != nullptr) known->projected = s.piece;
         return st;
     }
 
@@ -533,6 +590,7 @@ struct Fitter {
         // segment's tube is a valid container, so a missed minimum only makes the test pessimistic.
         const std::size_t win = static_cast<std::size_t>(std::clamp(std::ceil(2.0 * prm.tolerance_px) + 2.0, 3.0, 32.0));
         std::size_t i = 0, best = a;
+        const std::size_t last_segment = total - 2;
         for (std::size_t k = 0; k < nd; ++k) {
             const double t = static_cast<double>(k) / static_cast<double>(nd - 1);
             while (i + 1 < m && tparam[i + 1] <= t) ++i;
@@ -544,28 +602,46 @@ struct Fitter {
                 qx += bs[l] * s.cx[f + l];
                 qy += bs[l] * s.cy[f + l];
             }
-            const std::size_t g = std::min(a + i, total - 2);
+            const std::size_t g = std::min(a + i, last_segment);
             double gap = std::numeric_limits<double>::infinity();
             std::size_t arg = g;
-            const std::size_t bst = std::min(best, total - 2);
+            const std::size_t bst = std::min(best, last_segment);
             const std::size_t nstart = (k == 0 || (g > bst ? g - bst : bst - g) > 1) ? 2 : 1;
             const std::size_t starts[2] = {bst, g};
             for (std::size_t si = 0; si < nstart; ++si) {
                 const std::size_t start = starts[si];
-                double here = segment_gap(qx, qy, start);
+                // The start and both its neighbours first (independent square roots), then the
+                // walk on in the direction that improved: forward first, else backward.
+                const double here0 = segment_gap(qx, qy, start);
+                const bool can_fwd = start < last_segment, can_back = start > 0;
+                const double ahead = can_fwd ? segment_gap(qx, qy, start + 1) : 0.0;
+                const double behind = can_back ? segment_gap(qx, qy, start - 1) : 0.0;
+                double here = here0;
                 std::size_t at = start;
-                for (const int dir : {1, -1}) {
-                    // After steps forward, the segment behind is the one just left (worse).
-                    if (dir < 0 && at != start) break;
-                    for (std::size_t step = 1; step <= win; ++step) {
-                        const std::size_t j = dir > 0 ? at + 1 : at - 1;
-                        if ((dir > 0 && at + 1 > total - 2) || (dir < 0 && at == 0)) break;
-                        const double v = segment_gap(qx, qy, j);
-                        ++s.work;
-                        if (!(v < here)) break;
-                        here = v;
-                        at = j;
+                bool forward = true;
+                if (can_fwd) {
+                    ++s.work;
+                    if (ahead < here0) {
+                        here = ahead;
+                        at = start + 1;
                     }
+                }
+                if (at == start && can_back) {
+                    ++s.work;
+                    if (behind < here0) {
+                        here = behind;
+                        at = start - 1;
+                        forward = false;
+                    }
+                }
+                for (std::size_t step = 2; at != start && step <= win; ++step) {
+                    if (forward ? at >= last_segment : at == 0) break;
+                    const std::size_t j = forward ? at + 1 : at - 1;
+                    const double v = segment_gap(qx, qy, j);
+                    ++s.work;
+                    if (!(v < here)) break;
+                    here = v;
+                    at = j;
                 }
                 if (here < gap) {
                     gap = here;
@@ -651,6 +727,8 @@ struct Fitter {
     void piece(std::size_t a, std::size_t b, double parent_excess) {
         const std::size_t m = b - a + 1;
         parametrize(a, b);
+        ++s.piece;  // a new set of chord parameters: no kept solve applies
+        s.current = -1;
         line(a, b);
         if (m == 2 || (ok(measure(a, b, 1, 2, true)) && conservative(a, b, 1, 2))) {
             emit(1, s.cx, s.cy, s.cr, 2, m);

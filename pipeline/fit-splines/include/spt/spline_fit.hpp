@@ -87,6 +87,19 @@ struct FitScratch {
     std::vector<double> lower;          // per control point: how much its radius must drop
     std::vector<TubeSegment> segments;  // sample segments of the branch (prepare_segments)
     std::size_t work = 0;               // samples visited by solves and error scans (accumulates)
+    // Per control-point count, the trial solved with the current piece's chord parameters and,
+    // once an error scan has run over all its samples, their projections on it: the searches
+    // come back to the same counts (the conservative one starts where the plain one ended), and
+    // lowering radii moves no curve point, so a later scan only re-reads the radius there.
+    struct SolvedTrial {
+        std::uint64_t piece = 0, projected = 0;  // `piece` of the solve / of the recorded scan
+        int degree = 0;
+        std::vector<float> x, y, r;
+        std::vector<double> t, d2;  // per sample: parameter and squared distance of its projection
+    };
+    std::vector<SolvedTrial> solved;    // indexed by control-point count
+    std::uint64_t piece = 0;            // pieces started so far (0: none)
+    int current = -1;                   // count whose solve s.cx, s.cy hold (-1: none kept)
 };
 
 struct FitStats {
