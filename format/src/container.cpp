@@ -19,6 +19,7 @@
 
 #include "spt/cp_codec.hpp"
 #include "spt/errors.hpp"
+#include "zstd_frame.hpp"
 
 namespace spt {
 namespace {
@@ -320,9 +321,9 @@ std::vector<std::uint8_t> chunk_payload(const RawChunk& c, const std::string& ct
     const unsigned long long fs = ZSTD_getFrameContentSize(c.stored.data(), c.stored.size());
     if (fs == ZSTD_CONTENTSIZE_ERROR || fs == ZSTD_CONTENTSIZE_UNKNOWN || fs != c.info.raw_length)
         fail(kExitData, ctx + "zstd frame does not match the raw length");
-    std::vector<std::uint8_t> raw(static_cast<std::size_t>(c.info.raw_length));
-    const std::size_t n = ZSTD_decompress(raw.data(), raw.size(), c.stored.data(), c.stored.size());
-    if (ZSTD_isError(n) || n != raw.size()) fail(kExitData, ctx + "zstd payload is damaged");
+    std::vector<std::uint8_t> raw;
+    if (!detail::zstd_decompress_exact(c.stored, static_cast<std::size_t>(c.info.raw_length), raw))
+        fail(kExitData, ctx + "zstd payload is damaged");
     return raw;
 }
 
@@ -747,9 +748,10 @@ bool write_all(int fd, std::span<const std::uint8_t> bytes) {
 StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes) {
     if (path == "-") fail(kExitUsage, "cannot stage stdout: give a file path");
     namespace fs = std::filesystem;
-    const fs::path target(path);
-    if (target.filename().empty()) fail(kExitCantCreate, path + ": not a file name");
-    const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+    if (fs::path(path).filename().empty()) fail(kExitCantCreate, path + ": not a file name");
+    const OutputPlace place = output_place(path);
+    const fs::path& target = place.target;
+    const fs::path& dir = place.temp_folder;
     const fs::path tmp = dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()));
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) fail(kExitCantCreate, path + ": cannot create " + tmp.string() + ": " + std::strerror(errno));
@@ -771,7 +773,8 @@ StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> byt
         ::unlink(tmp.c_str());
         fail(kExitIo, path + ": close failed: " + std::strerror(err));
     }
-    return StagedFile{tmp.string(), path, durable ? dir.string() : std::string()};
+    return StagedFile{tmp.string(), target.string(), durable && !place.through ? dir.string() : std::string(),
+                      place.through};
 }
 
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes) {

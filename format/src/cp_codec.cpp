@@ -15,6 +15,7 @@
 #include <zstd.h>
 
 #include "spt/container.hpp"
+#include "zstd_frame.hpp"
 #include "spt/errors.hpp"
 
 namespace spt {
@@ -78,9 +79,8 @@ std::vector<std::int32_t> decode_cp_delta_zstd(std::span<const std::uint8_t> byt
     const unsigned long long size = ZSTD_getFrameContentSize(bytes.data(), bytes.size());
     if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) bad("delta+zstd: not a zstd frame");
     if (size > max_raw || size < count * 3) bad("delta+zstd: decoded size does not fit the control-point count");
-    std::vector<std::uint8_t> raw(static_cast<std::size_t>(size));
-    const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), bytes.data(), bytes.size());
-    if (ZSTD_isError(got) || got != raw.size()) bad("delta+zstd: zstd stream is damaged");
+    std::vector<std::uint8_t> raw;
+    if (!detail::zstd_decompress_exact(bytes, static_cast<std::size_t>(size), raw)) bad("delta+zstd: zstd stream is damaged");
     std::vector<std::int32_t> xyr(count * 3);
     std::size_t pos = 0;
     for (std::size_t c = 0; c < 3; ++c) {

@@ -1,7 +1,9 @@
 """End-to-end tests of the stage executables (run by ctest; SPLINETREE_BIN = build/bin)."""
 import json
 import os
+import stat
 import subprocess
+import threading
 import sys
 import unittest
 
@@ -140,6 +142,36 @@ class BadInput(Workdir):
             self.assertEqual(result.returncode, 65, result.stderr)
             self.assertIn(needle, result.stderr.decode())
             self.assertEqual(set(os.listdir(self.dir)), keep)
+
+
+class OutputPaths(Workdir):
+    """Outputs land through symbolic links and into FIFOs and devices; they never replace them."""
+
+    def test_symlink_keeps_pointing_at_the_new_file(self):
+        io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
+        st("tree", self.path("small.png"), "-o", self.path("plain.spt"), "-q")
+        os.symlink("target.spt", self.path("link.spt"))
+        st("tree", self.path("small.png"), "-o", self.path("link.spt"), "-q")
+        self.assertTrue(os.path.islink(self.path("link.spt")))
+        self.assertEqual(open(self.path("target.spt"), "rb").read(), open(self.path("plain.spt"), "rb").read())
+        os.symlink("image.png", self.path("shown.png"))
+        st("reconstruct", self.path("link.spt"), "--source", "tree", "-o", self.path("shown.png"))
+        self.assertTrue(os.path.islink(self.path("shown.png")))
+        np.testing.assert_array_equal(io.imread(self.path("image.png")), data.camera()[:64, :64])
+
+    def test_fifo_is_written_through(self):
+        io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
+        st("tree", self.path("small.png"), "-o", self.path("plain.spt"), "-q")
+        fifo = self.path("pipe")
+        os.mkfifo(fifo)
+        received = []
+        reader = threading.Thread(target=lambda: received.append(open(fifo, "rb").read()), daemon=True)
+        reader.start()
+        st("tree", self.path("small.png"), "-o", fifo, "-q")
+        reader.join(timeout=60)
+        self.assertTrue(stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced")
+        self.assertEqual(received, [open(self.path("plain.spt"), "rb").read()])
+        self.assertEqual(sorted(os.listdir(self.dir)), ["pipe", "plain.spt", "small.png"])
 
 
 class Determinism(Workdir):

@@ -168,6 +168,25 @@ TEST_F(Crafted, UnknownAncillaryChunkIsSkipped) {
     EXPECT_FALSE(listed.chunks[listed.chunks.size() - 2].known);
 }
 
+// A zstd frame header may claim any content size. A claim no frame of that length can reach is
+// refused at once, and a possible one that the stream does not deliver costs memory in
+// proportion to the input, not the claim (here 2e9 bytes claimed by 70 kB of empty blocks).
+TEST_F(Crafted, ZstdFramesClaimingHugeSizesAreRefusedWithoutReserving) {
+    for (const std::size_t empty_blocks : {1u, 23000u}) {
+        const std::uint64_t claim = 2000000000;
+        std::vector<std::uint8_t> frame = {0x28, 0xB5, 0x2F, 0xFD, 0xE0};  // magic; single segment, 8-byte size
+        for (int i = 0; i < 8; ++i) frame.push_back(static_cast<std::uint8_t>(claim >> (8 * i)));
+        frame.resize(frame.size() + 3 * empty_blocks, 0);  // raw blocks of no bytes, none the last
+        std::vector<std::uint8_t> out(file.begin(), file.begin() + kHeaderSize);
+        const auto meta = chunk_bytes(file, info.chunks[0]);
+        out.insert(out.end(), meta.begin(), meta.end());
+        append_chunk(out, "TREE", 1, frame, claim);
+        append_chunk(out, "END ", 0, {}, 0);
+        const auto msg = expect_data_error(out, "c");
+        EXPECT_NE(msg.find("c: TREE: zstd payload is damaged"), std::string::npos) << msg;
+    }
+}
+
 TEST_F(Crafted, UnknownCriticalChunkIsRefused) {
     const auto msg = expect_data_error(with_chunk(2, chunk("TEST", "must understand")), "c");
     EXPECT_NE(msg.find("c: TEST: unknown critical chunk"), std::string::npos) << msg;

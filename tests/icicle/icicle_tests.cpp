@@ -273,6 +273,23 @@ TEST(Icicle, RasterCushionRemovedAndSelected) {
     EXPECT_EQ(svg, icicle_svg_document(build_icicle_scene(c, o), c));
 }
 
+// A malformed tree whose children outgrow their parent (areas as a damaged container may hold
+// them) lays items out past the panel: drawing clips them instead of writing out of bounds.
+TEST(Icicle, ChildrenLargerThanTheirParentStayInThePicture) {
+    Channel c = figure_like();
+    c.tree.area = {100, 60, 4000000000000000000ull, 20};
+    IcicleOptions o;
+    o.width = 400;
+    o.height = 300;
+    const IcicleScene s = build_icicle_scene(c, o);
+    const std::vector<std::uint8_t> rgb = rasterize_icicle(s, c);
+    EXPECT_EQ(rgb.size(), std::size_t(s.width) * s.height * 3);
+    // The panel's right margin stays white: nothing was drawn past the plot.
+    for (int y = s.plot_y; y < s.plot_y + s.plot_h; ++y)
+        for (int x = s.plot_x + s.plot_w; x < s.width; ++x)
+            EXPECT_EQ(rgb[(std::size_t(y) * s.width + x) * 3], 255) << x << "," << y;
+}
+
 TEST(Icicle, NarrowSiblingsMergeNeverDrop) {
     // A root with 2000 one-pixel children and one big child: at 500 px the small ones are narrow.
     Channel c;

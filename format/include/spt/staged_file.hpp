@@ -9,7 +9,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <system_error>
 
 #include "spt/errors.hpp"
 
@@ -17,12 +19,78 @@ namespace spt {
 
 struct StagedFile {
     std::string temp;    // the complete file, in the target's folder (so the rename is atomic)
-    std::string target;
+    std::string target;  // the output path with symbolic links followed
     std::string folder;  // non-empty: fsync it after the rename (durable writes)
+    bool through = false;  // the target is a device or a FIFO: copied into, never replaced
 };
 
-// Renames the staged file into place. On failure the temporary is removed.
+// Where a write to `path` lands. Symbolic links are followed, so that the rename replaces the
+// file a link points to, not the link. An existing target that is not a regular file or a
+// folder (/dev/null, a named pipe) is written through: renaming over it would replace the
+// device with a plain file. Its temporary then goes to the system's temp folder.
+struct OutputPlace {
+    std::filesystem::path target, temp_folder;
+    bool through = false;
+};
+
+inline OutputPlace output_place(const std::string& path) {
+    namespace fs = std::filesystem;
+    fs::path p(path);
+    for (int hops = 0;; ++hops) {
+        std::error_code ec;
+        if (!fs::is_symlink(fs::symlink_status(p, ec)) || ec) break;
+        if (hops == 40) fail(kExitCantCreate, path + ": too many levels of symbolic links");
+        const fs::path next = fs::read_symlink(p, ec);
+        if (ec) fail(kExitCantCreate, path + ": cannot read the symbolic link: " + ec.message());
+        p = next.is_absolute() ? next : p.parent_path() / next;
+    }
+    std::error_code ec;
+    const fs::file_status st = fs::status(p, ec);
+    OutputPlace place{p, p.has_parent_path() ? p.parent_path() : fs::path("."), false};
+    if (!ec && fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) {
+        place.through = true;
+        place.temp_folder = fs::temp_directory_path(ec);
+        if (ec) place.temp_folder = "/tmp";
+    }
+    return place;
+}
+
+// Copies the staged temporary into a device or FIFO target, then removes it.
+inline void write_through(const StagedFile& file) {
+    const int in = ::open(file.temp.c_str(), O_RDONLY | O_CLOEXEC);
+    const int out = in < 0 ? -1 : ::open(file.target.c_str(), O_WRONLY | O_CLOEXEC);
+    int err = errno;
+    bool ok = in >= 0 && out >= 0;
+    char buf[1 << 16];
+    while (ok) {
+        const ssize_t n = ::read(in, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            ok = n == 0;
+            err = errno;
+            break;
+        }
+        for (ssize_t done = 0; ok && done < n;) {
+            const ssize_t w = ::write(out, buf + done, static_cast<std::size_t>(n - done));
+            if (w < 0 && errno == EINTR) continue;
+            ok = w > 0;
+            err = errno;
+            done += w > 0 ? w : 0;
+        }
+    }
+    if (in >= 0) ::close(in);
+    if (out >= 0) ::close(out);
+    ::unlink(file.temp.c_str());
+    if (!ok) fail(kExitIo, file.target + ": cannot write: " + std::strerror(err));
+}
+
+// Renames the staged file into place (or copies it into a device). On failure the temporary
+// is removed.
 inline void commit_staged(const StagedFile& file) {
+    if (file.through) {
+        write_through(file);
+        return;
+    }
     if (std::rename(file.temp.c_str(), file.target.c_str()) != 0) {
         const int err = errno;
         ::unlink(file.temp.c_str());

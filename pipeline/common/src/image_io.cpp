@@ -147,7 +147,8 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
                        double float_hi, bool from_float) {
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
-    const fs::path target(path);
+    const OutputPlace place = output_place(path);
+    const fs::path& target = place.target;
     // Keep the extension last: OIIO picks the writer from it. (Appending piecewise also avoids
     // a GCC 12 false -Wrestrict on chained string concatenation.)
     std::string temp_name = ".";
@@ -155,7 +156,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     temp_name += ".tmp";
     temp_name += std::to_string(::getpid());
     temp_name += target.extension().string();
-    const fs::path temp = target.parent_path() / temp_name;
+    const fs::path temp = place.temp_folder / temp_name;
     try {
         backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float);
     } catch (...) {
@@ -163,7 +164,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
         fs::remove(temp, ec);
         throw;
     }
-    return StagedFile{temp.string(), path, std::string()};
+    return StagedFile{temp.string(), target.string(), std::string(), place.through};
 }
 
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,

@@ -178,10 +178,17 @@ std::vector<std::uint8_t> rasterize_icicle(const IcicleScene& s, const Channel& 
         const double mx = std::max({1, int(base.r), int(base.g), int(base.b)});
         const double r1 = base.r / mx, g1 = base.g / mx, b1 = base.b / mx;
         const bool removed = s.item_removed[k] != 0;
-        for (int j = 0; j < h; ++j) {
+        // Clipped to the plot and the picture: a malformed tree (children larger than their
+        // parent) lays items out past the panel.
+        const int i0 = std::max(0, std::max(-it.x0[k], -(s.plot_x + it.x0[k])));
+        const int i1 = std::min(w, std::min(s.plot_w - it.x0[k], W - (s.plot_x + it.x0[k])));
+        const int j0 = std::max(0, std::max(-it.y0[k], -(s.plot_y + it.y0[k])));
+        const int j1 = std::min(h, std::min(s.plot_h - it.y0[k], H - (s.plot_y + it.y0[k])));
+        for (int j = j0; j < j1; ++j) {
             const int y = s.plot_y + it.y0[k] + j;
-            std::uint8_t* row = &rgb[(std::size_t(y) * std::size_t(W) + std::size_t(s.plot_x + it.x0[k])) * 3];
-            for (int i = 0; i < w; ++i) {
+            if (i0 >= i1) break;
+            std::uint8_t* px = &rgb[(std::size_t(y) * std::size_t(W) + std::size_t(s.plot_x + it.x0[k] + i0)) * 3];
+            for (int i = i0; i < i1; ++i, px += 3) {
                 const double v = 255.0 * bu[std::size_t(i)] * bv[std::size_t(j)];
                 double r = r1 * v, g = g1 * v, b = b1 * v;
                 if (removed) {
@@ -189,9 +196,9 @@ std::vector<std::uint8_t> rasterize_icicle(const IcicleScene& s, const Channel& 
                     g = 255.0 * (1.0 - kRemovedAlpha) + kRemovedAlpha * g;
                     b = 255.0 * (1.0 - kRemovedAlpha) + kRemovedAlpha * b;
                 }
-                row[i * 3 + 0] = std::uint8_t(r + 0.5);
-                row[i * 3 + 1] = std::uint8_t(g + 0.5);
-                row[i * 3 + 2] = std::uint8_t(b + 0.5);
+                px[0] = std::uint8_t(r + 0.5);
+                px[1] = std::uint8_t(g + 0.5);
+                px[2] = std::uint8_t(b + 0.5);
             }
         }
     }
