@@ -128,6 +128,17 @@ class BadInput(Workdir):
         for stage in ("skeletonize", "fit-splines", "pack", "reconstruct"):
             self.expect_failure([stage, self.path("bad.spt")], 65, "bad.spt")
 
+    def test_edit_whose_render_fails_leaves_no_container(self):
+        io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
+        st("encode", self.path("small.png"), "-o", self.path("e.spt"), "-q")
+        with open(self.path("s.json"), "w") as f:
+            json.dump({"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"ids": [1]}}]}, f)
+        for image in ("missing/x.png", "x.xyz"):
+            result = st("edit", self.path("e.spt"), self.path("s.json"), "-o", self.path("out.spt"),
+                        "--render", self.path(image), check=False)
+            self.assertEqual(result.returncode, 73, result.stderr)
+            self.assertEqual(sorted(os.listdir(self.dir)), ["e.spt", "s.json", "small.png"])
+
     def test_stages_out_of_order_say_what_to_run_first(self):
         io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
         st("tree", self.path("small.png"), "-o", self.path("t.spt"), "-q")

@@ -260,21 +260,29 @@ int main(int argc, char** argv) {
             }
             const double edit_ms = ms_since(start);
 
-            start = Clock::now();
-            if (!output.empty()) spt::write_container(doc, output, common.threads);
-            const double write_ms = ms_since(start);
-
-            // The image write is timed apart: its first use loads the OpenImageIO module (with
-            // Debian's OIIO, ~260 shared libraries: ~0.3 s on a 2-core machine).
-            double render_ms = 0, image_ms = 0;
-            if (!render_path.empty()) {
+            // Both files are staged before either is committed: a failing render or image
+            // write leaves no container behind either.
+            std::vector<spt::StagedFile> staged;
+            double write_ms = 0, render_ms = 0, image_ms = 0;
+            try {
                 start = Clock::now();
-                const spt::PlaneImage planes = render(doc, common.threads);
-                render_ms = ms_since(start);
-                start = Clock::now();
-                spt::write_document_image(render_path, doc, planes);
-                image_ms = ms_since(start);
+                if (!output.empty()) staged.push_back(spt::stage_file(output, spt::serialize(doc, common.threads)));
+                write_ms = ms_since(start);
+                // The image write is timed apart: its first use loads the OpenImageIO module (with
+                // Debian's OIIO, ~260 shared libraries: ~0.3 s on a 2-core machine).
+                if (!render_path.empty()) {
+                    start = Clock::now();
+                    const spt::PlaneImage planes = render(doc, common.threads);
+                    render_ms = ms_since(start);
+                    start = Clock::now();
+                    staged.push_back(spt::stage_document_image(render_path, doc, planes));
+                    image_ms = ms_since(start);
+                }
+            } catch (...) {
+                for (const auto& f : staged) spt::discard_staged(f);
+                throw;
             }
+            commit_all(staged);
             if (timing)
                 std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
                                             {"write_image", image_ms}}.dump() << "\n";
