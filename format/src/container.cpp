@@ -525,6 +525,11 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
     if (!j.is_object()) r.bad("not a JSON object");
     doc.width = json_get<std::uint32_t>(j, "width", r);
     doc.height = json_get<std::uint32_t>(j, "height", r);
+    // Every container comes from an image the tree stage takes (under 2^28 pixels with its
+    // border): larger sizes are damage, refused before a reader allocates an image of them.
+    constexpr std::uint64_t kMaxSide = std::uint64_t{1} << 28;
+    if (doc.width > kMaxSide || doc.height > kMaxSide || std::uint64_t{doc.width} * doc.height > kMaxSide)
+        r.bad("image size " + std::to_string(doc.width) + "x" + std::to_string(doc.height) + " exceeds 2^28 pixels");
     doc.bit_depth = json_get<std::uint8_t>(j, "bit_depth", r);
     doc.color_model = json_get<std::string>(j, "color_model", r);
     doc.packed = json_get<bool>(j, "packed", r);

@@ -187,6 +187,21 @@ TEST_F(Crafted, ZstdFramesClaimingHugeSizesAreRefusedWithoutReserving) {
     }
 }
 
+TEST(Container, ImageSizesPastTheTreeStagesLimitAreRefused) {
+    for (const auto& [w, h] : {std::pair<std::uint32_t, std::uint32_t>{100000, 100000}, {3000000000u, 0}, {0, 300000000}}) {
+        Document d = test::make_minimal_document();
+        d.width = w;
+        d.height = h;
+        for (auto& ch : d.channels) {
+            ch.pixel_node.clear();
+            for (auto* v : {&ch.tree.x0, &ch.tree.y0, &ch.tree.x1, &ch.tree.y1}) std::fill(v->begin(), v->end(), 0u);
+        }
+        d.lossless = false;
+        const auto msg = expect_data_error(serialize(d), "c");
+        EXPECT_NE(msg.find("exceeds 2^28 pixels"), std::string::npos) << msg;
+    }
+}
+
 TEST_F(Crafted, UnknownCriticalChunkIsRefused) {
     const auto msg = expect_data_error(with_chunk(2, chunk("TEST", "must understand")), "c");
     EXPECT_NE(msg.find("c: TEST: unknown critical chunk"), std::string::npos) << msg;
