@@ -106,6 +106,23 @@ class BadInput(Workdir):
         os.remove(self.path("full.png"))
         self.expect_failure(["tree", self.path("cut.png")], 65, "cut.png")
 
+    def test_truncated_jpeg_and_tiff(self):
+        for ext in ("jpg", "tif"):
+            io.imsave(self.path("full." + ext), data.camera(), check_contrast=False)
+            blob = open(self.path("full." + ext), "rb").read()
+            with open(self.path("cut." + ext), "wb") as f:
+                f.write(blob[: len(blob) // 2])
+            os.remove(self.path("full." + ext))
+            self.expect_failure(["tree", self.path("cut." + ext)], 65, "cut." + ext)
+            os.remove(self.path("cut." + ext))
+
+    def test_ink_separations_are_refused(self):
+        made = subprocess.run(["oiiotool", "--pattern", "checker", "32x32", "4", "-d", "uint8", "--attrib",
+                               "tiff:ColorSpace", "CMYK", "-o", self.path("inks.tif")], capture_output=True)
+        if made.returncode != 0:
+            self.skipTest("oiiotool cannot write the test image")
+        self.expect_failure(["tree", self.path("inks.tif")], 65, "CMYK")
+
     def test_not_an_image(self):
         with open(self.path("notes.png"), "w") as f:
             f.write("this is not an image\n" * 20)

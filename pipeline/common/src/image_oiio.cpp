@@ -62,7 +62,10 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     if (nch == 4) {
         std::string names;
         for (const auto& n : spec.channelnames) names += n;
-        if (names == "CMYK" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK")
+        // CMYK, or the inks of a colour-separated TIFF that the reader does not convert (its
+        // last channel would otherwise pass for alpha).
+        if (names == "CMYK" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK" ||
+            spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 || names.starts_with("ink"))
             fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
     }
 
@@ -104,6 +107,9 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
         if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT16, samples.data()))
             fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
     }
+    // Some readers (JPEG, TIFF) fill the rows of a truncated file and still report success,
+    // leaving the reason as a pending error: a damaged image, not a short one.
+    if (input->has_error()) fail(kExitData, path + ": damaged image: " + one_line(input->geterror()));
     input->close();
 }
 

@@ -1,12 +1,9 @@
 // Edit-script reader: JSON -> Script, with one-line errors that name the file and JSON path.
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <iterator>
 #include <set>
-#include <sstream>
 
+#include "spt/container.hpp"
 #include "spt/edit_script.hpp"
 #include "spt/errors.hpp"
 
@@ -424,18 +421,9 @@ Script parse_script(const std::string& text, const std::string& file) {
 }
 
 Script read_script(const std::string& path) {
-    std::string text;
-    if (path == "-") {
-        text.assign(std::istreambuf_iterator<char>(std::cin), {});
-    } else {
-        std::ifstream in(path, std::ios::binary);
-        if (!in) fail(kExitNoInput, path + ": cannot open edit script");
-        std::ostringstream buffer;
-        buffer << in.rdbuf();
-        if (in.bad()) fail(kExitIo, path + ": read error");
-        text = buffer.str();
-    }
-    return parse_script(text, path);
+    // The container reader's file rules: '-' is stdin, a folder or a missing file is 66.
+    const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+    return parse_script(std::string(bytes.begin(), bytes.end()), path);
 }
 
 }  // namespace spt::edit

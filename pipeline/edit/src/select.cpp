@@ -2,6 +2,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "spt/component_tree.hpp"
 #include "spt/edit.hpp"
 #include "spt/errors.hpp"
@@ -94,10 +96,12 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
             }
             break;
         case SelectorKind::Pixel: {
-            const int x = int(std::lround(s.x)), y = int(std::lround(s.y));
-            if (x < 0 || y < 0 || std::uint32_t(x) >= doc.width || std::uint32_t(y) >= doc.height)
-                bad(file, s, "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the " +
+            // Rounded and checked as doubles: a huge or non-finite coordinate must not wrap into the image.
+            const double rx = std::round(s.x), ry = std::round(s.y);
+            if (!(rx >= 0.0 && ry >= 0.0 && rx < double(doc.width) && ry < double(doc.height)))
+                bad(file, s, "pixel (" + nlohmann::json(s.x).dump() + ", " + nlohmann::json(s.y).dump() + ") is outside the " +
                                  std::to_string(doc.width) + "x" + std::to_string(doc.height) + " image");
+            const int x = int(rx), y = int(ry);
             std::uint32_t node = std::uint32_t(smallest_node_at(doc, ch, x, y));
             if (s.has_at_level) {
                 if (!beyond_or_at(ch.kind, t.level[node], s.at_level)) break;  // the pixel is not that bright/dark

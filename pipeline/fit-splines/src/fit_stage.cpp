@@ -46,17 +46,19 @@ std::vector<std::uint32_t> first_identical_branch(const Skeletons& skel, int wor
     parallel_for(count, workers, [&](int, std::size_t b) {
         const std::uint32_t p0 = skel.branch_point_offset[b], p1 = skel.branch_point_offset[b + 1];
         const std::size_t bytes = (p1 - p0) * sizeof(float);
-        XXH64_hash_t h = XXH3_64bits_withSeed(&skel.x[p0], bytes, p1 - p0);
-        h = XXH3_64bits_withSeed(&skel.y[p0], bytes, h);
-        hash[b] = XXH3_64bits_withSeed(&skel.r[p0], bytes, h);
+        XXH64_hash_t h = XXH3_64bits_withSeed(skel.x.data() + p0, bytes, p1 - p0);
+        h = XXH3_64bits_withSeed(skel.y.data() + p0, bytes, h);
+        hash[b] = XXH3_64bits_withSeed(skel.r.data() + p0, bytes, h);
     });
     const auto same = [&](std::uint32_t a, std::uint32_t b) {
         const std::uint32_t a0 = skel.branch_point_offset[a], b0 = skel.branch_point_offset[b];
         const std::size_t len = skel.branch_point_offset[a + 1] - a0;
         if (len != skel.branch_point_offset[b + 1] - b0) return false;
+        if (len == 0) return true;  // (memcmp wants valid pointers even for no bytes)
         const std::size_t bytes = len * sizeof(float);
-        return std::memcmp(&skel.x[a0], &skel.x[b0], bytes) == 0 && std::memcmp(&skel.y[a0], &skel.y[b0], bytes) == 0 &&
-               std::memcmp(&skel.r[a0], &skel.r[b0], bytes) == 0;
+        return std::memcmp(skel.x.data() + a0, skel.x.data() + b0, bytes) == 0 &&
+               std::memcmp(skel.y.data() + a0, skel.y.data() + b0, bytes) == 0 &&
+               std::memcmp(skel.r.data() + a0, skel.r.data() + b0, bytes) == 0;
     };
     std::vector<std::uint32_t> first(count);
     std::unordered_multimap<std::uint64_t, std::uint32_t> seen;
@@ -100,7 +102,8 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
                 branch_begin[b] = std::uint32_t(out.size());
                 const std::uint32_t first = skel.branch_point_offset[b];
                 const std::size_t count = skel.branch_point_offset[b + 1] - first;
-                fit_branch(&skel.x[first], &skel.y[first], &skel.r[first], count, fit, scratch[std::size_t(w)], out);
+                fit_branch(skel.x.data() + first, skel.y.data() + first, skel.r.data() + first, count, fit,
+                           scratch[std::size_t(w)], out);
                 branch_end[b] = std::uint32_t(out.size());
             },
             16);

@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
             options.color_by = spt::parse_color_by(color_by);
             options.min_item_px = merge_below;
             options.bit_depth = doc.bit_depth;
+            if (channel.tree.size() == 0) spt::fail(spt::kExitData, input + ": channel " + channel.name + " has no nodes");
             if (std::size_t(zoom) >= channel.tree.size())
                 spt::fail(spt::kExitUsage, input + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
                                                std::to_string(channel.tree.size() - 1) + ")");

@@ -65,7 +65,7 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
     CommonOptions common;
     app.set_version_flag("--version", version_text(tool));
     app.add_flag("-q,--quiet", common.quiet, "Print nothing but errors");
-    app.add_option("-j,--threads", common.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+    app.add_option("-j,--threads", common.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
     setup(app, common);
     try {
         app.parse(argc, argv);
