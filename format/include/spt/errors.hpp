@@ -23,4 +23,17 @@ struct Error : std::runtime_error {
 
 [[noreturn]] inline void fail(int code, const std::string& message) { throw Error(code, message); }
 
+// Runs `step`; an spt::Error it throws gets `file: ` in front unless its message names the file
+// already (stage errors say what is wrong with the data, the caller knows which file held it).
+template <class Step>
+decltype(auto) naming_file(const std::string& file, Step&& step) {
+    try {
+        return step();
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        if (what.starts_with(file + ":")) throw;
+        fail(e.exit_code, file + ": " + what);
+    }
+}
+
 }  // namespace spt

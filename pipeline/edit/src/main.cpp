@@ -87,7 +87,9 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
         const double edit_ms = ms_since(start);
 
         start = Clock::now();
-        if (!job.output.empty()) staged->push_back(spt::stage_file(job.output, spt::serialize(*doc, o.threads)));
+        if (!job.output.empty())
+            staged->push_back(spt::stage_file(
+                job.output, spt::naming_file(job.input, [&] { return spt::serialize(*doc, o.threads); })));
         const double write_ms = ms_since(start);
 
         std::shared_ptr<const spt::PlaneImage> planes;
@@ -263,10 +265,17 @@ int main(int argc, char** argv) {
             // Both files are staged before either is committed: a failing render or image
             // write leaves no container behind either.
             std::vector<spt::StagedFile> staged;
+            std::vector<std::uint8_t> to_stdout;  // -o -: written once the image is staged
             double write_ms = 0, render_ms = 0, image_ms = 0;
             try {
                 start = Clock::now();
-                if (!output.empty()) staged.push_back(spt::stage_file(output, spt::serialize(doc, common.threads)));
+                if (!output.empty()) {
+                    auto bytes = spt::naming_file(input, [&] { return spt::serialize(doc, common.threads); });
+                    if (output == "-")
+                        to_stdout = std::move(bytes);
+                    else
+                        staged.push_back(spt::stage_file(output, bytes));
+                }
                 write_ms = ms_since(start);
                 // The image write is timed apart: its first use loads the OpenImageIO module (with
                 // Debian's OIIO, ~260 shared libraries: ~0.3 s on a 2-core machine).
@@ -278,6 +287,7 @@ int main(int argc, char** argv) {
                     staged.push_back(spt::stage_document_image(render_path, doc, planes));
                     image_ms = ms_since(start);
                 }
+                if (output == "-") spt::write_file_atomic("-", to_stdout);
             } catch (...) {
                 for (const auto& f : staged) spt::discard_staged(f);
                 throw;

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             spt::Document doc = spt::read_container(input);
-            spt::fit_document(doc, params, common.threads);
-            spt::write_container(doc, output);
+            spt::naming_file(input, [&] { spt::fit_document(doc, params, common.threads); });
+            const std::vector<std::uint8_t> bytes = spt::naming_file(input, [&] { return spt::serialize(doc); });
+            spt::write_file_atomic(output, bytes);
         });
 }

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             spt::Document doc = spt::read_container(input);
-            spt::skeletonize_document(doc, params, common.threads);
-            spt::write_container(doc, output, common.threads);
+            spt::naming_file(input, [&] { spt::skeletonize_document(doc, params, common.threads); });
+            const std::vector<std::uint8_t> bytes = spt::naming_file(input, [&] { return spt::serialize(doc, common.threads); });
+            spt::write_file_atomic(output, bytes);
         });
 }
