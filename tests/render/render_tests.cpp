@@ -410,6 +410,31 @@ TEST(RenderChannel, MaxVersusMinOrder) {
     EXPECT_EQ(img[10 * 32 + 17], 10);
 }
 
+// Straight splines crossing a small image from a million pixels away on either side (valid
+// numbers, absurd geometry): refused as damage in bounded time, not sampled until memory runs out.
+TEST(RenderChannel, SplinesFarOutsideTheImageAreRefused) {
+    Channel ch;
+    ch.has_splines = true;
+    ch.tree.parent = {0, 0};
+    ch.tree.level = {10, 100};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    for (int k = 0; k < 20; ++k) add_spline(ch.splines, 1, {{-1e6f, 8.0f + k, 1}, {1e6f, 8.0f + k, 1}});
+    try {
+        render_channel(ch, 32, 32);
+        FAIL() << "rendered";
+    } catch (const spt::Error& e) {
+        EXPECT_EQ(e.exit_code, kExitData);
+        EXPECT_NE(std::string(e.what()).find("node 1: its splines run far outside the image"), std::string::npos) << e.what();
+    }
+    // One such spline is within the budget and renders its row.
+    ch.splines = {};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    add_spline(ch.splines, 1, {{-1e5f, 8.0f, 1}, {1e5f, 8.0f, 1}});
+    EXPECT_EQ(render_channel(ch, 32, 32)[8 * 32 + 16], 100);
+}
+
 TEST(RenderChannel, NoSplinesGivesRootLevel) {
     Channel ch;
     ch.tree.parent = {0, 0};

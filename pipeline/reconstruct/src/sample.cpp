@@ -255,6 +255,13 @@ void sample_spline_discs(int degree, const float* cx, const float* cy, const flo
     sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, kScallopDepth}, out);
 }
 
+namespace {
+[[noreturn]] void too_many_samples(std::uint32_t node) {
+    fail(kExitData, "node " + std::to_string(node) + ": its splines run far outside the image (over " +
+                        std::to_string(kMaxSamplesPerNode) + " samples)");
+}
+}  // namespace
+
 void detail::check_node(const Splines& sp, std::uint32_t node) {
     if (static_cast<std::size_t>(node) + 1 >= sp.node_spline_offset.size())
         fail(kExitData, "node " + std::to_string(node) + " has no spline offset entry");
@@ -277,6 +284,7 @@ void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
         const int n = static_cast<int>(sp.spline_cp_offset[s + 1] - c0);
         sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
                             max_spacing_px, out);
+        if (out.size() > 4 * kMaxSamplesPerNode) too_many_samples(node);
     }
 }
 
@@ -319,6 +327,10 @@ void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uin
     detail::check_node(sp, node);
     if (first > last || first < sp.node_spline_offset[node] || last > sp.node_spline_offset[node + 1])
         fail(kExitData, "node " + std::to_string(node) + ": spline range out of range");
+    // Splines reaching the clip but running far past it (damaged or absurd control points) are
+    // refused before their samples exhaust memory: a real node needs a few per pixel of the clip.
+    const std::size_t budget = kMaxSamplesPerNode + 64 * static_cast<std::size_t>(std::max(0, clip.x1 - clip.x0)) *
+                                                         static_cast<std::size_t>(std::max(0, clip.y1 - clip.y0));
     for (std::uint32_t s = first; s < last; ++s) {
         if (skip != nullptr && skip[s] != 0) continue;
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
@@ -326,6 +338,7 @@ void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uin
         const int n = static_cast<int>(c1 - c0);
         sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
                             max_spacing_px, out);
+        if (out.size() > budget) too_many_samples(node);
     }
 }
 

@@ -20,6 +20,9 @@ namespace spt {
 inline constexpr double kDefaultSampleSpacing = 0.5;
 // Upper bound on samples per spline (guards against absurd coordinates in bad input).
 inline constexpr std::size_t kMaxSamplesPerSpline = std::size_t{1} << 20;
+// Samples one node may take beyond 64 per pixel of the rendered rectangle (more is refused as
+// damage: control points far outside the image).
+inline constexpr std::size_t kMaxSamplesPerNode = std::size_t{1} << 22;
 
 // Half-open pixel rectangle [x0, x1) x [y0, y1).
 struct PixelRect {
