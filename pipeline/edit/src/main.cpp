@@ -55,7 +55,8 @@ void commit_all(const std::vector<spt::StagedFile>& staged) {
     try {
         for (; placed < staged.size(); ++placed) spt::commit_staged(staged[placed]);
     } catch (...) {
-        for (std::size_t i = 0; i < placed; ++i) ::unlink(staged[i].target.c_str());
+        for (std::size_t i = 0; i < placed; ++i)
+            if (!staged[i].through) ::unlink(staged[i].target.c_str());  // (never a device written through)
         for (std::size_t i = placed + 1; i < staged.size(); ++i) spt::discard_staged(staged[i]);
         throw;
     }

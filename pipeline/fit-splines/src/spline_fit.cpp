@@ -428,7 +428,9 @@ struct Fitter {
         const std::size_t m = b - a + 1;
         // The trial's curve points are those of a kept solve: reuse its recorded projections,
         // or record them if this scan runs over every sample.
-        FitScratch::SolvedTrial* known = tparam == s.t.data() && s.current == ncp ? &s.solved[static_cast<std::size_t>(ncp)] : nullptr;
+        FitScratch::SolvedTrial* known = nullptr;
+        if (tparam == s.t.data() && s.current == ncp && s.solved[static_cast<std::size_t>(ncp)].degree == p)
+            known = &s.solved[static_cast<std::size_t>(ncp)];
         const bool reuse = known != nullptr && known->projected == s.piece;
         if (known != nullptr && !reuse) {
             known->t.resize(m);

@@ -74,7 +74,8 @@ int main(int argc, char** argv) {
                 if (std::size_t(mask_node) >= selected.tree.size())
                     spt::fail(spt::kExitUsage, input + ": --mask " + std::to_string(mask_node) + " is not a node");
                 if (!selected.has_splines) spt::fail(spt::kExitData, input + ": --mask needs splines");
-                mask = spt::naming_file(input, [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
+                mask = spt::naming_file(input,
+                                        [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
             } else {
                 for (const auto& c : doc.channels) {
                     planes.names.push_back(c.name);
@@ -89,7 +90,8 @@ int main(int argc, char** argv) {
                         options.threads = common.threads;
                         options.interpolate = interpolate;
                         if (&c == &selected) options.node_subset = subset;
-                        planes.planes.push_back(spt::naming_file(input, [&] { return spt::render_channel(c, w, h, options); }));
+                        planes.planes.push_back(
+                            spt::naming_file(input, [&] { return spt::render_channel(c, w, h, options); }));
                     }
                 }
             }
