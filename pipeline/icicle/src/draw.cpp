@@ -184,9 +184,8 @@ std::vector<std::uint8_t> rasterize_icicle(const IcicleScene& s, const Channel& 
         const int i1 = std::min(w, std::min(s.plot_w - it.x0[k], W - (s.plot_x + it.x0[k])));
         const int j0 = std::max(0, std::max(-it.y0[k], -(s.plot_y + it.y0[k])));
         const int j1 = std::min(h, std::min(s.plot_h - it.y0[k], H - (s.plot_y + it.y0[k])));
-        for (int j = j0; j < j1; ++j) {
+        for (int j = j0; j < j1 && i0 < i1; ++j) {
             const int y = s.plot_y + it.y0[k] + j;
-            if (i0 >= i1) break;
             std::uint8_t* px = &rgb[(std::size_t(y) * std::size_t(W) + std::size_t(s.plot_x + it.x0[k] + i0)) * 3];
             for (int i = i0; i < i1; ++i, px += 3) {
                 const double v = 255.0 * bu[std::size_t(i)] * bv[std::size_t(j)];
