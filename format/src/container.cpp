@@ -527,8 +527,8 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
     doc.height = json_get<std::uint32_t>(j, "height", r);
     // Every container comes from an image the tree stage takes (under 2^28 pixels with its
     // border): larger sizes are damage, refused before a reader allocates an image of them.
-    constexpr std::uint64_t kMaxSide = std::uint64_t{1} << 28;
-    if (doc.width > kMaxSide || doc.height > kMaxSide || std::uint64_t{doc.width} * doc.height > kMaxSide)
+    if (doc.width > kMaxImagePixels || doc.height > kMaxImagePixels ||
+        std::uint64_t{doc.width} * doc.height > kMaxImagePixels)
         r.bad("image size " + std::to_string(doc.width) + "x" + std::to_string(doc.height) + " exceeds 2^28 pixels");
     doc.bit_depth = json_get<std::uint8_t>(j, "bit_depth", r);
     doc.color_model = json_get<std::string>(j, "color_model", r);
@@ -735,20 +735,6 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
     return data;
 }
 
-namespace {
-bool write_all(int fd, std::span<const std::uint8_t> bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            return false;
-        }
-        done += static_cast<std::size_t>(n);
-    }
-    return true;
-}
-}  // namespace
 
 StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes) {
     if (path == "-") fail(kExitUsage, "cannot stage stdout: give a file path");
@@ -771,7 +757,7 @@ StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> byt
     // (scratch outputs, slow virtual disks).
     const char* sync_env = std::getenv("SPLINETREE_FSYNC");
     const bool durable = sync_env == nullptr || std::string(sync_env) != "0";
-    if (!write_all(fd, bytes)) abandon(kExitIo, "write error");
+    if (!write_all(fd, bytes.data(), bytes.size())) abandon(kExitIo, "write error");
     if (durable && ::fsync(fd) != 0) abandon(kExitIo, "fsync failed");
     if (::close(fd) != 0) {
         const int err = errno;
@@ -785,7 +771,7 @@ StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> byt
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes) {
     if (path == "-") {
         if (::isatty(STDOUT_FILENO)) fail(kExitUsage, "refusing to write binary data to a terminal (redirect stdout or give an output file)");
-        if (!write_all(STDOUT_FILENO, bytes)) fail(kExitIo, std::string("<stdout>: write error: ") + std::strerror(errno));
+        if (!write_all(STDOUT_FILENO, bytes.data(), bytes.size())) fail(kExitIo, std::string("<stdout>: write error: ") + std::strerror(errno));
         return;
     }
     commit_staged(stage_file(path, bytes));

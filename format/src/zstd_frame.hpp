@@ -24,14 +24,15 @@ inline bool zstd_size_possible(std::size_t stored, std::uint64_t size) {
 inline bool zstd_decompress_exact(std::span<const std::uint8_t> src, std::size_t size, std::vector<std::uint8_t>& out) {
     out.clear();
     if (!zstd_size_possible(src.size(), size)) return false;
-    if (size <= 32 * src.size() + (std::size_t(1) << 20)) {
+    const std::size_t reserve_at_once = 32 * src.size() + (std::size_t(1) << 20);
+    if (size <= reserve_at_once) {
         out.resize(size);
         const std::size_t n = ZSTD_decompress(out.data(), out.size(), src.data(), src.size());
         return !ZSTD_isError(n) && n == size;
     }
     ZSTD_DCtx* dctx = ZSTD_createDCtx();
     if (dctx == nullptr) return false;
-    out.resize(32 * src.size() + (std::size_t(1) << 20));
+    out.resize(reserve_at_once);
     ZSTD_inBuffer in{src.data(), src.size(), 0};
     ZSTD_outBuffer ob{out.data(), out.size(), 0};
     bool ok = false;

@@ -34,6 +34,15 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
 // under a temporary name beside `path`; errors name `path`. commit_staged puts it in place.
 StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes);
 
+// A container-to-container stage: reads `input`, applies `step` to the document, writes
+// `output`. Errors of the step and of serializing its result are about the data and name `input`.
+template <class Step>
+void transform_container(const std::string& input, const std::string& output, int threads, Step&& step) {
+    Document doc = read_container(input);
+    naming_file(input, [&] { step(doc); });
+    write_file_atomic(output, naming_file(input, [&] { return serialize(doc, threads); }));
+}
+
 // The META chunk's JSON object (schemas/meta.schema.json): image header, per-channel name,
 // kind and connectivity, packing parameters, and doc.meta under "meta". Dumped with
 // nlohmann dump() (sorted keys, no spaces) it is the META payload.

@@ -10,6 +10,10 @@
 
 namespace spt {
 
+// Largest image (width * height, and either side) that the tools take in and containers hold:
+// the tree builder's limit, and the default of --max-pixels.
+inline constexpr std::uint64_t kMaxImagePixels = std::uint64_t{1} << 28;
+
 enum class TreeKind : std::uint8_t { Max = 0, Min = 1 };
 
 // One channel's component tree. Nodes are topologically sorted: parent[i] < i for every

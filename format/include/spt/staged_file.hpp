@@ -55,6 +55,20 @@ inline OutputPlace output_place(const std::string& path) {
     return place;
 }
 
+// Writes all `size` bytes to fd (retrying short and interrupted writes); false on an error.
+inline bool write_all(int fd, const void* data, std::size_t size) {
+    const char* p = static_cast<const char*>(data);
+    for (std::size_t done = 0; done < size;) {
+        const ssize_t n = ::write(fd, p + done, size - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            return false;
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    return true;
+}
+
 // Copies the staged temporary into a device or FIFO target, then removes it.
 inline void write_through(const StagedFile& file) {
     const int in = ::open(file.temp.c_str(), O_RDONLY | O_CLOEXEC);
@@ -70,13 +84,8 @@ inline void write_through(const StagedFile& file) {
             err = errno;
             break;
         }
-        for (ssize_t done = 0; ok && done < n;) {
-            const ssize_t w = ::write(out, buf + done, static_cast<std::size_t>(n - done));
-            if (w < 0 && errno == EINTR) continue;
-            ok = w > 0;
-            err = errno;
-            done += w > 0 ? w : 0;
-        }
+        ok = write_all(out, buf, static_cast<std::size_t>(n));
+        err = errno;
     }
     if (in >= 0) ::close(in);
     if (out >= 0) ::close(out);

@@ -14,9 +14,7 @@ int main(int argc, char** argv) {
             spt::add_fit_options(app, params);
         },
         [&](const spt::CommonOptions& common) {
-            spt::Document doc = spt::read_container(input);
-            spt::naming_file(input, [&] { spt::fit_document(doc, params, common.threads); });
-            const std::vector<std::uint8_t> bytes = spt::naming_file(input, [&] { return spt::serialize(doc); });
-            spt::write_file_atomic(output, bytes);
+            spt::transform_container(input, output, common.threads,
+                                     [&](spt::Document& doc) { spt::fit_document(doc, params, common.threads); });
         });
 }

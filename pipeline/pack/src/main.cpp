@@ -14,9 +14,7 @@ int main(int argc, char** argv) {
             spt::add_pack_options(app, params, true);
         },
         [&](const spt::CommonOptions& common) {
-            spt::Document doc = spt::read_container(input);
-            spt::naming_file(input, [&] { spt::pack_document(doc, params); });
-            const std::vector<std::uint8_t> bytes = spt::naming_file(input, [&] { return spt::serialize(doc, common.threads); });
-            spt::write_file_atomic(output, bytes);
+            spt::transform_container(input, output, common.threads,
+                                     [&](spt::Document& doc) { spt::pack_document(doc, params); });
         });
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "spt/document.hpp"
 #include "spt/staged_file.hpp"
 
 namespace spt {
@@ -30,7 +31,7 @@ struct PlaneImage {
 };
 
 struct ImageReadOptions {
-    std::uint64_t max_pixels = 1ull << 28;  // width*height above this is refused before reading
+    std::uint64_t max_pixels = kMaxImagePixels;  // width*height above this is refused before reading
     bool to_gray = false;                   // keep only luma (Y) of a colour image
 };
 
