@@ -37,7 +37,7 @@ inline double clampd(double v, double lo, double hi) { return std::min(std::max(
 
 // Inclusive integer range [lo, hi] of a disc along one axis (with one pixel of slack that the
 // exact predicate trims), intersected with [clip_lo, clip_hi]; false if empty.
-inline bool disc_range(double c, double R, int clip_lo, int clip_hi, int& lo, int& hi) {
+[[gnu::always_inline]] inline bool disc_range(double c, double R, int clip_lo, int clip_hi, int& lo, int& hi) {
     // Truncation after clamping (no floor/ceil): truncation is within 1 of floor/ceil, and
     // the 2 pixels of slack keep the range conservative.
     const double vl = clampd(c - R, clip_lo - 4.0, clip_hi + 4.0);

@@ -114,9 +114,9 @@ std::uint64_t spline_hash(const Splines& sp, std::uint32_t s) {
     return h ^ (h >> 32);
 }
 
-// row[x] = max(row[x], key) over [0, n): vectorized with AVX2 where the CPU has it (SSE2 has no
+// row[x] = max(row[x], key) over [0, n): vectorized with AVX-512 or AVX2 where the CPU has it (SSE2 has no
 // unsigned 32-bit max).
-__attribute__((target_clones("avx2", "default"))) void raise_to(std::uint32_t* row, int n, std::uint32_t key) {
+__attribute__((target_clones("avx512f", "avx2", "default"))) void raise_to(std::uint32_t* row, int n, std::uint32_t key) {
     for (int x = 0; x < n; ++x) row[x] = std::max(row[x], key);
 }
 
