@@ -133,6 +133,19 @@ class BadInput(Workdir):
             f.write(b"P5\n100000 100000\n255\n" + b"\0" * 64)
         self.expect_failure(["tree", self.path("huge.pgm")], 65, "max-pixels")
 
+    def test_header_larger_than_the_data_fails_without_allocating_it(self):
+        # 16000x16000 is under --max-pixels: the reader itself must notice the missing rows, and
+        # before holding the 256 M samples the header claims (peak memory of the child process).
+        with open(self.path("short.pgm"), "wb") as f:
+            f.write(b"P5\n16000 16000\n255\n" + b"\0" * 64)
+        self.expect_failure(["tree", self.path("short.pgm")], 65, "short.pgm: cannot read pixels: the pixel data is truncated")
+        probe = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], capture_output=True); "
+                 "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+        peak_kib = int(subprocess.run([sys.executable, "-c", probe, os.path.join(BIN, "splinetree-tree"),
+                                       self.path("short.pgm"), "-o", self.path("out.spt")],
+                                      capture_output=True, check=True, text=True).stdout)
+        self.assertLess(peak_kib, 400 * 1024)
+
     def test_corrupt_container_to_every_stage(self):
         io.imsave(self.path("small.png"), data.camera()[:64, :64], check_contrast=False)
         st("tree", self.path("small.png"), "-o", self.path("t.spt"), "-q")

@@ -42,6 +42,36 @@ private:
     int saved_;
 };
 
+// OIIO's reason for a failed read, or what an empty one means: the data ended too soon.
+std::string pixel_error(OIIO::ImageInput& input) {
+    const std::string text = input.geterror();
+    return text.empty() ? "the pixel data is truncated or corrupt" : one_line(text);
+}
+
+// All pixels as `type` into `out`. Scanline files are read a strip at a time, the buffer growing
+// only as rows arrive: a 100-byte file whose header claims 16000x16000 pixels fails on its
+// first strip instead of allocating gigabytes first.
+template <class T>
+void read_pixels(OIIO::ImageInput& input, const std::string& path, OIIO::TypeDesc type, std::vector<T>& out) {
+    const OIIO::ImageSpec& spec = input.spec();
+    const std::size_t row = std::size_t(spec.width) * std::size_t(spec.nchannels);
+    bool ok = true;
+    if (spec.tile_width > 0) {
+        out.resize(row * std::size_t(spec.height));
+        ok = input.read_image(0, 0, 0, spec.nchannels, type, out.data());
+    } else {
+        const int strip = static_cast<int>(std::max<std::size_t>(1, (std::size_t(1) << 22) / row));
+        out.clear();
+        for (int y = 0; ok && y < spec.height; y += strip) {
+            const int rows = std::min(strip, spec.height - y);
+            out.resize(row * std::size_t(y + rows));
+            ok = input.read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, spec.nchannels, type,
+                                      out.data() + row * std::size_t(y));
+        }
+    }
+    if (!ok) fail(kExitData, path + ": cannot read pixels: " + pixel_error(input));
+}
+
 void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image) {
     // Keep alpha unassociated, as stored: OIIO would otherwise premultiply colour by alpha.
     OIIO::ImageSpec config;
@@ -82,11 +112,9 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     image.from_float = !is8 && !is16;
 
     std::vector<std::uint16_t>& samples = image.samples;
-    samples.resize(pixels * nch);
     if (image.from_float) {
-        std::vector<float> values(pixels * nch);
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, values.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
+        std::vector<float> values;
+        read_pixels(*input, path, OIIO::TypeDesc::FLOAT, values);
         double lo = 0.0, hi = 1.0;
         for (float v : values) {
             if (!std::isfinite(v)) fail(kExitData, path + ": image holds NaN or infinite samples");
@@ -95,21 +123,20 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
         }
         image.float_lo = lo;
         image.float_hi = hi;
+        samples.resize(values.size());
         for (std::size_t i = 0; i < values.size(); ++i)
             samples[i] = static_cast<std::uint16_t>(
                 std::clamp(std::lround((values[i] - lo) / (hi - lo) * 65535.0), 0L, 65535L));
     } else if (is8) {
-        std::vector<std::uint8_t> bytes(pixels * nch);
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT8, bytes.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
-        std::copy(bytes.begin(), bytes.end(), samples.begin());
+        std::vector<std::uint8_t> bytes;
+        read_pixels(*input, path, OIIO::TypeDesc::UINT8, bytes);
+        samples.assign(bytes.begin(), bytes.end());
     } else {
-        if (!input->read_image(0, 0, 0, nch, OIIO::TypeDesc::UINT16, samples.data()))
-            fail(kExitData, path + ": cannot read pixels: " + one_line(input->geterror()));
+        read_pixels(*input, path, OIIO::TypeDesc::UINT16, samples);
     }
     // Some readers (JPEG, TIFF) fill the rows of a truncated file and still report success,
     // leaving the reason as a pending error: a damaged image, not a short one.
-    if (input->has_error()) fail(kExitData, path + ": damaged image: " + one_line(input->geterror()));
+    if (input->has_error()) fail(kExitData, path + ": damaged image: " + pixel_error(*input));
     input->close();
 }
 
