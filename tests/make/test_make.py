@@ -354,6 +354,83 @@ class Manifests(Workdir):
         self.assertIn("share the name 'camera'", r.stderr)
 
 
+class InputsAndIdentity(Workdir):
+    """What enters a step's key, and odd inputs (found by a review of the driver)."""
+
+    def test_file_names_that_are_not_utf8(self):
+        write_images(self.path("img"), NAMES[:1])
+        shutil.copy(self.path("img", "camera.png"), os.fsencode(self.path("img")) + b"/caf\xe9.png")
+        r = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-q")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sorted(os.listdir(os.fsencode(self.path("out")))), [b".splinetree-cache", b".splinetree-make",
+                                                                             b"caf\xe9.spt", b"camera.spt"])
+        self.assertIn("nothing to do", make(self.path("img"), "--out", self.path("out"), "--preset", "compact").stderr)
+
+    def test_stop_after_an_unreadable_input(self):
+        write_images(self.path("img"), NAMES[:2])
+        r = make(self.path("aaa_missing.png"), self.path("img"), "--out", self.path("out"), "--preset", "compact",
+                 "-j1", "-S", check=False)
+        self.assertEqual(r.returncode, 66)
+        self.assertEqual(ran_lines(r.stderr), [])
+        self.assertEqual(outputs(self.path("out")), [])
+
+    def test_a_pasted_container_is_an_input_of_the_edit(self):
+        if not os.path.exists(os.path.join(BIN, "splinetree-edit")):
+            self.skipTest(f"{BIN}/splinetree-edit is not built: edit steps untested")
+        write_images(self.path("img"), NAMES[:2])
+        encode = os.path.join(BIN, "splinetree-encode")
+        os.makedirs(self.path("edits"))
+        subprocess.run([encode, self.path("img", "coins.png"), "-o", self.path("edits", "other.spt"), "--preset", "compact", "-q"], check=True)
+        with open(self.path("edits", "paste.json"), "w") as f:
+            json.dump({"splinetree_edit": 1, "operations": [{"op": "paste", "from": "other.spt", "offset": [3, 3],
+                                                            "nodes": {"ids": [1]}}]}, f)
+        doc = {"inputs": ["img/camera.png"], "output": "out", "encode": {"preset": "compact"}, "edits": ["edits/paste.json"]}
+        make(self.manifest(doc), "-q")
+        before = open(self.path("out", "camera.spt"), "rb").read()
+        subprocess.run([encode, self.path("img", "camera.png"), "-o", self.path("edits", "other.spt"), "--preset", "compact", "-q"], check=True)
+        second = make(self.manifest(doc))
+        self.assertEqual([l.split()[0] for l in ran_lines(second.stderr)], ["edit"])
+        self.assertNotEqual(open(self.path("out", "camera.spt"), "rb").read(), before)
+
+    def test_a_cache_inside_the_inputs_is_not_an_input(self):
+        write_images(self.path("in"), NAMES[:1])
+        doc = {"inputs": [{"folder": "in", "recursive": True}], "output": "out", "cache": "in/cache",
+               "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
+        make(self.manifest(doc), "-q")
+        self.assertIn("nothing to do: all 2 steps up to date", make(self.manifest(doc)).stderr)
+        self.assertEqual(outputs(self.path("out")), ["camera.rebuilt.png", "camera.spt"])
+
+    def test_a_changed_image_module_is_a_changed_tool(self):
+        # A private install: the stage loads lib/splinetree/libspt_image_oiio.so beside its bin folder.
+        prefix = self.path("p")
+        os.makedirs(os.path.join(prefix, "bin"))
+        os.makedirs(os.path.join(prefix, "lib", "splinetree"))
+        for tool in ("splinetree-make", "splinetree-encode"):
+            shutil.copy(os.path.join(BIN, tool), os.path.join(prefix, "bin"))
+        module = os.path.join(prefix, "lib", "splinetree", "libspt_image_oiio.so")
+        shutil.copy(os.path.join(BIN, "..", "lib", "splinetree", "libspt_image_oiio.so"), module)
+        write_images(self.path("img"), NAMES[:1])
+        private = [os.path.join(prefix, "bin", "splinetree-make"), self.path("img"), "--out", self.path("out"), "--preset", "compact"]
+        subprocess.run(private + ["-q"], check=True, env=dict(os.environ, PATH="/usr/bin:/bin"))
+        with open(module, "ab") as f:
+            f.write(b"\0")  # other bytes, still a loadable module
+        second = subprocess.run(private, capture_output=True, text=True, env=dict(os.environ, PATH="/usr/bin:/bin"))
+        self.assertEqual(ran_lines(second.stderr), [f"encode {self.path('img', 'camera.png')}"], second.stderr)
+
+    def test_long_names_and_publishing_errors(self):
+        write_images(self.path("img"), NAMES[:1])
+        long_name = "n" * 248
+        os.rename(self.path("img", "camera.png"), self.path("img", long_name + ".png"))
+        make(self.path("img"), "--out", self.path("out"), "--preset", "compact", "-q")
+        self.assertEqual(outputs(self.path("out")), [long_name + ".spt"])
+        os.remove(self.path("out", long_name + ".spt"))
+        os.mkdir(self.path("out", long_name + ".spt"))
+        r = make(self.path("img"), "--out", self.path("out"), "--preset", "compact", check=False)
+        self.assertEqual(r.returncode, 73)
+        self.assertIn("cannot rename into place: Is a directory", r.stderr)
+        self.assertNotIn("splinetree-make: splinetree-make:", r.stderr)
+
+
 class Progress(Workdir):
     def test_plain_lines_and_quiet(self):
         write_images(self.path("img"), NAMES[:1])

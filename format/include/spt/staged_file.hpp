@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <system_error>
 
@@ -53,6 +54,26 @@ inline OutputPlace output_place(const std::string& path) {
         if (ec) place.temp_folder = "/tmp";
     }
     return place;
+}
+
+// The name of a temporary beside `name`: "." + name + suffix, with name shortened (and a hash of
+// it added) when the whole would pass NAME_MAX, 255 bytes: a valid long name must not fail
+// because of its temporary's. Temporaries are never looked up by name, so any stable-enough
+// distinct name will do.
+// (Appended piecewise: chained concatenation trips a false GCC 12 -Wrestrict.)
+inline std::string temp_file_name(const std::string& name, const std::string& suffix) {
+    constexpr std::size_t kNameMax = 255;
+    std::string out = ".";
+    if (1 + name.size() + suffix.size() <= kNameMax) {
+        out += name;
+    } else {
+        char hash[20];
+        std::snprintf(hash, sizeof hash, "-%016zx", std::hash<std::string>{}(name));
+        out.append(name, 0, kNameMax - std::min(kNameMax, 1 + suffix.size() + 17));
+        out += hash;
+    }
+    out += suffix;
+    return out;
 }
 
 // Writes all `size` bytes to fd (retrying short and interrupted writes); false on an error.

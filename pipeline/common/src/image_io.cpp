@@ -14,6 +14,7 @@
 
 #include "image_backend.hpp"
 #include "spt/errors.hpp"
+#include "spt/image_module.hpp"
 
 namespace spt {
 namespace {
@@ -25,14 +26,11 @@ void require_input_file(const std::string& path) {
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
 }
 
-// The OpenImageIO module, loaded on first use from lib/splinetree next to the executable's
-// bin folder (the same layout in the build tree and in an install prefix).
+// The OpenImageIO module, loaded on first use (see image_module.hpp for where it lives).
 const ImageBackend& backend() {
     static const ImageBackend* loaded = [] {
         std::error_code ec;
-        const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-        const std::string module =
-            (exe.parent_path().parent_path() / "lib" / "splinetree" / "libspt_image_oiio.so").string();
+        const std::string module = image_module_path(std::filesystem::read_symlink("/proc/self/exe", ec)).string();
         void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
         if (handle == nullptr) {
             const char* why = ::dlerror();
@@ -149,14 +147,12 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     namespace fs = std::filesystem;
     const OutputPlace place = output_place(path);
     const fs::path& target = place.target;
-    // Keep the extension last: OIIO picks the writer from it. (Appending piecewise also avoids
-    // a GCC 12 false -Wrestrict on chained string concatenation.)
-    std::string temp_name = ".";
-    temp_name += target.stem().string();
-    temp_name += ".tmp";
-    temp_name += std::to_string(::getpid());
-    temp_name += target.extension().string();
-    const fs::path temp = place.temp_folder / temp_name;
+    // Keep the extension last: OIIO picks the writer from it. (Appending piecewise avoids a
+    // GCC 12 false -Wrestrict on chained string concatenation.)
+    std::string suffix = ".tmp";
+    suffix += std::to_string(::getpid());
+    suffix += target.extension().string();
+    const fs::path temp = place.temp_folder / temp_file_name(target.stem().string(), suffix);
     try {
         backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float);
     } catch (...) {

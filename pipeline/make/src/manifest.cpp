@@ -236,8 +236,14 @@ std::vector<Image> expand_inputs(const Manifest& m) {
         for (const auto& [k, v] : overrides.items()) im.encode[k] = v;
         images.push_back(std::move(im));
     };
-    const std::string where = m.source.empty() ? std::string("splinetree-make") : m.source;
+    // Errors name the manifest; the short form's come from the command line (main names the tool).
+    const std::string where = m.source.empty() ? std::string("command line") : m.source;
+    const std::string prefix = m.source.empty() ? std::string() : m.source + ": ";
     const std::string out_abs = m.out_dir.empty() ? std::string() : fs::absolute(m.out_dir).lexically_normal().string();
+    const std::string cache_abs = m.cache_dir.empty() ? std::string() : fs::absolute(m.cache_dir).lexically_normal().string();
+    auto under = [](const std::string& abs, const std::string& dir) {
+        return !dir.empty() && abs.size() > dir.size() && abs.compare(0, dir.size(), dir) == 0 && abs[dir.size()] == '/';
+    };
     for (const auto& in : m.inputs) {
         InputSpec::Kind kind = in.kind;
         if (kind == InputSpec::Auto) {
@@ -282,17 +288,16 @@ std::vector<Image> expand_inputs(const Manifest& m) {
         std::sort(found.begin(), found.end());
         for (const auto& f : found) {
             // Folders and globs never pick up the driver's own outputs (NAME.rebuilt.png, thumbnails)
-            // when the output folder lies among the inputs.
-            if (kind != InputSpec::File && kind != InputSpec::List && !out_abs.empty()) {
+            // when the output folder lies among the inputs, nor anything in its cache.
+            if (kind != InputSpec::File && kind != InputSpec::List) {
                 const std::string abs = fs::absolute(f).lexically_normal().string();
                 const std::string name = fs::path(f).filename().string();
                 auto ends = [&](const std::string& suffix) {
                     return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
                 };
-                const bool inside = abs.size() > out_abs.size() && abs.compare(0, out_abs.size(), out_abs) == 0 &&
-                                    abs[out_abs.size()] == '/';
-                if (inside && (ends(".rebuilt.png") || ends(".icicle.png") || abs.find("/.splinetree-") != std::string::npos ||
-                               abs.find("_files/") != std::string::npos))
+                if (under(abs, cache_abs)) continue;
+                if (under(abs, out_abs) && (ends(".rebuilt.png") || ends(".icicle.png") || abs.find("/.splinetree-") != std::string::npos ||
+                                            abs.find("_files/") != std::string::npos))
                     continue;
             }
             add(f, in.encode);
@@ -303,7 +308,7 @@ std::vector<Image> expand_inputs(const Manifest& m) {
     for (const auto& im : images) {
         auto [it, inserted] = names.emplace(im.name, im.path);
         if (!inserted)
-            fail(kExitUsage, where + ": inputs " + it->second + " and " + im.path + " share the name '" + im.name +
+            fail(kExitUsage, prefix + "inputs " + it->second + " and " + im.path + " share the name '" + im.name +
                                  "' (their outputs would collide)");
     }
     for (auto& im : images) check_options(im.encode, where, im.path + ": encode");

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "spt/errors.hpp"
+#include "spt/image_module.hpp"
 #include "spt/make.hpp"
 
 namespace fs = std::filesystem;
@@ -121,21 +122,43 @@ std::string find_tool(const std::string& program) {
     return "";
 }
 
+namespace {
+
+// Device, inode, size and mtime of a file ("" when it cannot be read): unchanged stamp, unchanged
+// file, for the memo of tool probes.
+std::string file_stamp(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return "";
+    return std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) + ":" + std::to_string(st.st_size) + ":" +
+           std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+}
+
+}  // namespace
+
 Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo) {
     Tool t;
     t.path = path;
-    struct stat st {};
-    std::string stamp;
-    if (::stat(path.c_str(), &st) == 0)
-        stamp = std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) + ":" + std::to_string(st.st_size) + ":" +
-                std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+    // The image module does all of a stage's decoding and encoding of images: a rebuilt module
+    // is a rebuilt tool, so its bytes are part of the identity too (when it is where the tool
+    // loads it from).
+    std::error_code ec;
+    const fs::path real = fs::canonical(path, ec);
+    const std::string module = ec ? std::string() : image_module_path(real).string();
+    const std::string module_stamp = module.empty() ? "" : file_stamp(module);
+    std::string stamp = file_stamp(path);
+    if (!stamp.empty()) stamp += " module " + module_stamp;
+    auto identity = [&](const std::string& binary, const std::string& module_hash) {
+        t.identity = t.version;
+        if (!hash_binary) return;
+        t.identity += " binary:" + binary;
+        if (!module_hash.empty()) t.identity += " module:" + module_hash;
+    };
     if (memo && !stamp.empty() && memo->contains(path)) {
         const auto& e = (*memo)[path];
         if (e.value("stamp", "") == stamp && e.contains("version") && (!hash_binary || e.contains("binary"))) {
             t.version = e["version"].get<std::string>();
             t.container = e.value("container", "");
-            t.identity = t.version;
-            if (hash_binary) t.identity += " binary:" + e["binary"].get<std::string>();
+            identity(e.value("binary", ""), e.value("module", ""));
             return t;
         }
     }
@@ -156,12 +179,13 @@ Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo)
         while (e < t.version.size() && (std::isdigit(static_cast<unsigned char>(t.version[e])) || t.version[e] == '.')) ++e;
         t.container = t.version.substr(w + 7, e - w - 7);
     }
-    t.identity = t.version;
     const std::string binary = hash_binary ? hex16(hash_file(path)) : "";
-    if (hash_binary) t.identity += " binary:" + binary;
+    const std::string module_hash = hash_binary && !module_stamp.empty() ? hex16(hash_file(module)) : "";
+    identity(binary, module_hash);
     if (memo && !stamp.empty()) {
         nlohmann::json e{{"stamp", stamp}, {"version", t.version}, {"container", t.container}};
         if (hash_binary) e["binary"] = binary;
+        if (!module_hash.empty()) e["module"] = module_hash;
         (*memo)[path] = e;
     }
     return t;

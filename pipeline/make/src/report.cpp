@@ -36,18 +36,6 @@ std::string relative_to(const std::string& path, const fs::path& dir) {
     return fs::path(path).lexically_relative(dir).generic_string();
 }
 
-void write_text_atomic(const fs::path& path, const std::string& text) {
-    const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp" + std::to_string(::getpid()));
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) fail(kExitCantCreate, tmp.string() + ": cannot create");
-        out << text;
-        if (!out.flush()) fail(kExitIo, tmp.string() + ": write failed");
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) fail(kExitCantCreate, path.string() + ": cannot rename into place");
-}
 
 std::string human_bytes(double b) {
     char t[32];
@@ -86,6 +74,7 @@ std::string base64_decode(const std::string& text) {
 }
 
 json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary) {
+    const std::string tag = std::to_string(::getpid());
     const fs::path html_path = report_path(m);
     const fs::path dir = html_path.parent_path();
     fs::path json_path = html_path;
@@ -151,7 +140,7 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
                     const std::string bytes = base64_decode(j.at(field).get<std::string>());
                     std::ifstream old(p, std::ios::binary);
                     const std::string have((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());
-                    if (!old || have != bytes) write_text_atomic(p, bytes);
+                    if (!old || have != bytes) write_text_atomic(p, bytes, tag);
                     *target = relative_to(p.string(), dir);
                 }
             } catch (const Error&) {
@@ -222,8 +211,8 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
          << "<table><tr><th>image</th><th>input</th><th>rebuilt</th><th>icicle</th><th>input size</th>"
             "<th>container</th><th>SSIM</th><th>timings</th></tr>\n"
          << rows.str() << "</table>\n</body></html>\n";
-    write_text_atomic(json_path, report.dump(2) + "\n");
-    write_text_atomic(html_path, html.str());
+    write_text_atomic(json_path, report.dump(2, ' ', false, json::error_handler_t::replace) + "\n", tag);
+    write_text_atomic(html_path, html.str(), tag);
     return report;
 }
 

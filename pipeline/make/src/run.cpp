@@ -26,6 +26,7 @@
 
 #include "spt/errors.hpp"
 #include "spt/make.hpp"
+#include "spt/staged_file.hpp"
 
 #ifndef SPLINETREE_VERSION
 #define SPLINETREE_VERSION "0.0.0"
@@ -80,9 +81,10 @@ void make_dirs(const fs::path& p) {
     if (ec && !fs::is_directory(p)) fail(kExitCantCreate, p.string() + ": cannot create folder: " + ec.message());
 }
 
-// Writes `text` to `path` through a temporary name and a rename.
-void write_atomic(const fs::path& path, const std::string& text, const std::string& tag) {
-    const fs::path tmp = path.parent_path() / ("." + path.filename().string() + "." + tag + ".tmp");
+}  // namespace
+
+void write_text_atomic(const fs::path& path, const std::string& text, const std::string& tag) {
+    const fs::path tmp = path.parent_path() / temp_file_name(path.filename().string(), "." + tag + ".tmp");
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         if (!out) fail(kExitCantCreate, tmp.string() + ": cannot create");
@@ -93,14 +95,17 @@ void write_atomic(const fs::path& path, const std::string& text, const std::stri
     std::error_code ec;
     fs::rename(tmp, path, ec);
     if (ec) {
+        const std::string why = ec.message();
         fs::remove(tmp, ec);
-        fail(kExitCantCreate, path.string() + ": cannot rename into place");
+        fail(kExitCantCreate, path.string() + ": cannot rename into place: " + why);
     }
 }
 
+namespace {
+
 void copy_atomic(const fs::path& from, const fs::path& to, const fs::path& tmp_dir, const std::string& tag) {
     make_dirs(to.parent_path());
-    const fs::path tmp = tmp_dir / (to.filename().string() + "." + tag);
+    const fs::path tmp = tmp_dir / temp_file_name(to.filename().string(), "." + tag);
     std::error_code ec;
     fs::remove(tmp, ec);
     fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
@@ -108,8 +113,9 @@ void copy_atomic(const fs::path& from, const fs::path& to, const fs::path& tmp_d
     fs::permissions(tmp, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read, ec);
     fs::rename(tmp, to, ec);
     if (ec) {
+        const std::string why = ec.message();  // before the cleanup reuses ec
         fs::remove(tmp, ec);
-        fail(kExitCantCreate, to.string() + ": cannot rename into place: " + ec.message());
+        fail(kExitCantCreate, to.string() + ": cannot rename into place: " + why);
     }
 }
 
@@ -161,6 +167,52 @@ void clean_stale(const fs::path& dir, const std::string& host) {
         std::error_code rm;
         fs::remove_all(it->path(), rm);
     }
+}
+
+// A string as it enters a key or a cache entry: itself when it is valid UTF-8 (JSON can hold
+// it), else its bytes in hex. File names are bytes, and any may appear.
+std::string json_text(const std::string& text) {
+    try {
+        (void)json(text).dump();
+        return text;
+    } catch (const json::type_error&) {
+        std::string hex = "bytes:";
+        for (unsigned char c : text) {
+            static const char* digits = "0123456789abcdef";
+            hex += digits[c >> 4];
+            hex += digits[c & 15];
+        }
+        return hex;
+    }
+}
+
+// Files an edit script reads besides the container (the sources of paste operations), resolved
+// as the edit stage resolves them: against the script's folder. A script that does not parse
+// reads nothing (the edit step then fails on it).
+std::vector<std::string> script_sources(const std::string& script) {
+    std::vector<std::string> found;
+    std::ifstream in(script, std::ios::binary);
+    json doc;
+    try {
+        doc = json::parse(in);
+    } catch (...) {
+        return found;
+    }
+    const fs::path dir = fs::path(script).parent_path();
+    auto visit = [&](const json& v, auto&& self) -> void {
+        if (v.is_object()) {
+            const auto op = v.find("op"), from = v.find("from");
+            if (op != v.end() && *op == "paste" && from != v.end() && from->is_string()) {
+                fs::path source = from->get<std::string>();
+                if (source.is_relative()) source = dir / source;
+                found.push_back(source.lexically_normal().string());
+            }
+        }
+        if (v.is_structured())
+            for (const auto& e : v) self(e, self);
+    };
+    visit(doc, visit);
+    return found;
 }
 
 std::string last_line(const fs::path& log) {
@@ -296,7 +348,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (!by_program.count(program)) {
             const std::string path = find_tool(program);
             if (path.empty())
-                fail(kExitNoInput, (m.source.empty() ? std::string("splinetree-make") : m.source) + ": needs " + program +
+                fail(kExitNoInput, (m.source.empty() ? std::string() : m.source + ": ") + "needs " + program +
                                        " (not found beside splinetree-make nor on PATH)");
             by_program[program] = probe_tool(path, o.hash_binaries, &memo);
         }
@@ -323,7 +375,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         clean_stale(cache.tmp, host);
         clean_stale(state_dir / "tmp", host);
         make_dirs(out_tmp);
-        if (memo.dump() != memo_before) write_atomic(tools_memo_path, memo.dump(1) + "\n", cache.tag);
+        if (memo.dump() != memo_before) write_text_atomic(tools_memo_path, memo.dump(1) + "\n", cache.tag);
     }
 
     Progress progress;
@@ -353,7 +405,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (any && !ended)
             progress.line("splinetree-make: resuming an interrupted run (" + std::to_string(done_before) +
                           " steps had finished; their results come from the cache)");
-        write_atomic(journal_path, "begin pid " + std::to_string(::getpid()) + " steps " + std::to_string(n) + "\n", cache.tag);
+        write_text_atomic(journal_path, "begin pid " + std::to_string(::getpid()) + " steps " + std::to_string(n) + "\n", cache.tag);
         journal.open(journal_path, std::ios::app);
     }
     auto log_journal = [&](const std::string& text) {
@@ -380,18 +432,21 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (s.uses_image) inputs.push_back(im.hash);
         for (int d : s.deps) inputs.push_back(results[std::size_t(d)].hash);
         json scripts = json::array();
-        for (const auto& f : s.extra_files) {
-            std::string h;
+        auto file_hash = [](const std::string& f) {
             try {
-                h = hex16(hash_file(f));
+                return hex16(hash_file(f));
             } catch (const Error&) {
-                h = "missing";
+                return std::string("missing");
             }
-            inputs.push_back(h);
-            scripts.push_back(fs::path(f).filename().string());
+        };
+        for (const auto& f : s.extra_files) {
+            inputs.push_back(file_hash(f));
+            scripts.push_back(json_text(fs::path(f).filename().string()));
+            // A paste reads another container: its bytes are an input of the step too.
+            for (const auto& source : script_sources(f)) inputs.push_back(json_text(source) + " " + file_hash(source));
         }
         k["inputs"] = inputs;
-        if (s.stage == Stage::Encode) k["name"] = fs::path(im.path).filename().string();
+        if (s.stage == Stage::Encode) k["name"] = json_text(fs::path(im.path).filename().string());
         if (!scripts.empty()) k["scripts"] = scripts;
         k["ext"] = s.ext;
         const std::string text = k.dump();
@@ -510,6 +565,10 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 }
                 r.ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
                 if (!fs::exists(out)) fail(kExitIo, "no output was written");
+                // The key holds the image's hash from the start of the run; a result made from
+                // other bytes (the file was replaced meanwhile) must not be cached under it.
+                if (s.uses_image && hex16(hash_file(im.path)) != im.hash)
+                    fail(kExitIo, im.path + ": changed while the run was reading it; run again");
                 r.hash = hex16(hash_file(out.string(), &r.size));
                 // Publish into the cache: the object first, then its metadata (the commit point).
                 const fs::path obj = cache.object(job.key, s.ext);
@@ -517,9 +576,9 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 std::error_code ec;
                 fs::rename(out, obj, ec);
                 if (ec) fail(kExitCantCreate, obj.string() + ": cannot publish into the cache: " + ec.message());
-                json meta{{"key", job.key}, {"stage", stage_name(s.stage)}, {"name", im.name}, {"size", r.size},
+                json meta{{"key", job.key}, {"stage", stage_name(s.stage)}, {"name", json_text(im.name)}, {"size", r.size},
                           {"hash", r.hash}, {"ms", std::round(r.ms * 10) / 10}, {"threads", job.threads}};
-                write_atomic(cache.meta(job.key), meta.dump() + "\n", cache.tag);
+                write_text_atomic(cache.meta(job.key), meta.dump() + "\n", cache.tag);
                 r.object = obj.string();
                 r.state = StepResult::Ran;
             }
@@ -591,6 +650,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 failures.push_back(im.path + ": " + stage_name(s.stage) + " failed: " + im.error);
                 progress.error("splinetree-make: " + failures.back());
                 log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path);
+                if (!o.keep_going) stop = true;
             } else {
                 results[i].state = StepResult::Skipped;
             }

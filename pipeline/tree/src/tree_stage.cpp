@@ -54,7 +54,11 @@ Document build_tree_document(const PlaneImage& image, const TreeParams& params, 
     for (std::size_t c = 0; c < image.planes.size(); ++c)
         if (params.layers > 0) selected_levels[image.names[c]] = layer_levels[c];
 
-    nlohmann::json input = {{"file", input_name}, {"xxh64", input_hash}, {"format", image.source_format}};
+    // META is JSON text: a file name that is not valid UTF-8 keeps U+FFFD for each bad byte (the
+    // file's hash still identifies it).
+    const std::string file_name = nlohmann::json::parse(
+        nlohmann::json(input_name).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)).get<std::string>();
+    nlohmann::json input = {{"file", file_name}, {"xxh64", input_hash}, {"format", image.source_format}};
     if (image.from_float) input["float_range"] = {image.float_lo, image.float_hi};
     doc.meta["input"] = input;
     doc.meta["stages"]["tree"] = tree_params_json(params);

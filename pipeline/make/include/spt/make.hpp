@@ -25,6 +25,9 @@ std::uint64_t hash_bytes(const void* data, std::size_t size, std::uint64_t seed 
 std::uint64_t hash_file(const std::string& path, std::uint64_t* size_out = nullptr);
 std::string hex16(std::uint64_t v);
 
+// Writes `text` to `path` through a temporary beside it (named with `tag`) and a rename.
+void write_text_atomic(const std::filesystem::path& path, const std::string& text, const std::string& tag);
+
 // ---- manifest ----------------------------------------------------------------------------------
 struct InputSpec {
     enum Kind { Auto, File, Folder, Glob, List } kind = Auto;
