@@ -361,14 +361,14 @@ TEST(RenderChannel, RepeatedSplinesFlagsExactlyTheEarlierCopies) {
     // Node 3 not painted: node 2 keeps its copy of a.
     paints[3] = 0;
     EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{1, 1, 0, 0, 0, 0, 0}));
-    // A parent painted after its child (levels out of tree order, as after an edit): the
-    // child's copy goes.
+    // Levels out of tree order (as after an edit) or equal change nothing: nodes are painted in
+    // tree order, so a child always paints after its parent.
     paints[3] = 1;
-    ch.tree.level[1] = 200;
-    EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{0, 0, 1, 0, 0, 0, 1}));
-    // Equal levels: the later index paints later.
-    ch.tree.level = {10, 90, 90, 90, 90};
-    EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{1, 1, 1, 0, 0, 0, 0}));
+    for (const std::vector<std::uint16_t>& levels : {std::vector<std::uint16_t>{10, 200, 110, 130, 150},
+                                                   std::vector<std::uint16_t>{10, 90, 90, 90, 90}}) {
+        ch.tree.level = levels;
+        EXPECT_EQ(detail::repeated_splines(ch, paints, 1), (Flags{1, 1, 1, 0, 0, 0, 0}));
+    }
 }
 
 TEST(RenderChannel, NonMonotoneLevelsStillPainterExact) {
@@ -382,7 +382,9 @@ TEST(RenderChannel, NonMonotoneLevelsStillPainterExact) {
     EXPECT_EQ(render_channel(ch, 64, 64), naive_render_channel(ch, 64, 64));
 }
 
-TEST(RenderChannel, MaxVersusMinOrder) {
+TEST(RenderChannel, TreeOrder) {
+    // Nodes are painted in index order for either kind of tree: node 2 over node 1 where they
+    // overlap, whatever their levels.
     Channel ch;
     ch.has_splines = true;
     ch.tree.parent = {0, 0, 0};
@@ -392,22 +394,30 @@ TEST(RenderChannel, MaxVersusMinOrder) {
     add_spline(ch.splines, 0, {{10, 10, 4}});
     begin_node(ch.splines);
     add_spline(ch.splines, 0, {{14, 10, 4}});
-    ch.kind = TreeKind::Max;
-    auto img = render_channel(ch, 32, 32);
-    EXPECT_EQ(img[10 * 32 + 12], 100);  // overlap: ascending order, 100 painted last
-    EXPECT_EQ(img[10 * 32 + 7], 100);
-    EXPECT_EQ(img[10 * 32 + 17], 50);
-    EXPECT_EQ(img[0], 10);
-    ch.kind = TreeKind::Min;
-    img = render_channel(ch, 32, 32);
-    EXPECT_EQ(img[10 * 32 + 12], 50);  // descending order, 50 painted last
-    EXPECT_EQ(img[10 * 32 + 7], 100);
-    EXPECT_EQ(img[0], 10);
+    for (const TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
+        ch.kind = kind;
+        const auto img = render_channel(ch, 32, 32);
+        EXPECT_EQ(img[10 * 32 + 12], 50);  // the overlap: node 2 painted last
+        EXPECT_EQ(img[10 * 32 + 7], 100);
+        EXPECT_EQ(img[10 * 32 + 17], 50);
+        EXPECT_EQ(img[0], 10);
+        EXPECT_EQ(img, naive_render_channel(ch, 32, 32));
+    }
     // Removing node 2 uncovers node 1.
     ch.removed = {0, 0, 1};
-    img = render_channel(ch, 32, 32);
+    auto img = render_channel(ch, 32, 32);
     EXPECT_EQ(img[10 * 32 + 12], 100);
     EXPECT_EQ(img[10 * 32 + 17], 10);
+    // A child whose level was set below its parent's (an edit) shows its own level, as in the
+    // pixel map: painted after its parent.
+    ch.removed.clear();
+    ch.kind = TreeKind::Max;
+    ch.tree.parent = {0, 0, 1};
+    ch.tree.level = {10, 100, 30};
+    img = render_channel(ch, 32, 32);
+    EXPECT_EQ(img[10 * 32 + 17], 30);
+    EXPECT_EQ(img[10 * 32 + 12], 30);
+    EXPECT_EQ(img[10 * 32 + 7], 100);
 }
 
 // Straight splines crossing a small image from a million pixels away on either side (valid

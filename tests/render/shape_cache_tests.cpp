@@ -163,14 +163,13 @@ TEST(ShapeCache, StaleCacheIsCaught) {
     render_region(ch, w, h, whole, {}, image.data(), cache);
     EXPECT_EQ(image, render_channel(ch, w, h));
     EXPECT_NE(before.x0, cache.box[2].x0);
-    // Max/Min order: with the Min rule the overlap takes the lower level.
-    ch.kind = TreeKind::Min;
-    render_region(ch, w, h, whole, {}, image.data(), cache);
-    EXPECT_EQ(image, render_channel(ch, w, h));
-    EXPECT_EQ(image[10 * w + 22], 50);
-    ch.kind = TreeKind::Max;
-    render_region(ch, w, h, whole, {}, image.data(), cache);
-    EXPECT_EQ(image[10 * w + 22], 100);
+    // Tree order for either kind of tree: node 2 (level 50) is painted after node 1 (100).
+    for (const TreeKind kind : {TreeKind::Min, TreeKind::Max}) {
+        ch.kind = kind;
+        render_region(ch, w, h, whole, {}, image.data(), cache);
+        EXPECT_EQ(image, render_channel(ch, w, h));
+        EXPECT_EQ(image[10 * w + 22], 50);
+    }
 }
 
 // A node big enough for update_shape_cache to split it over threads gets the same runs for

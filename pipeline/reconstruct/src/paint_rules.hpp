@@ -39,15 +39,13 @@ inline bool painted(const Channel& ch, const RenderOptions& opt, std::size_t n) 
     return has_shape(ch, n);
 }
 
-// Order-free form of the painter's algorithm: the last painted node over a pixel is the one
-// with the highest (Max) / lowest (Min) level among those covering it; equal levels paint the
-// same value. key = 0 means "not covered", larger key = painted later.
-inline std::uint32_t level_key(TreeKind kind, std::uint16_t level) {
-    return kind == TreeKind::Max ? std::uint32_t{level} + 1u : 65536u - std::uint32_t{level};
-}
-inline std::uint16_t key_level(TreeKind kind, std::uint32_t key) {
-    return static_cast<std::uint16_t>(kind == TreeKind::Max ? key - 1u : 65536u - key);
-}
+// Order-free form of the painter's algorithm. Nodes are painted in tree order, their index order:
+// a parent before its children, and in a tree as the tree stage builds it, levels in order
+// (ascending for a max-tree), because its nodes are numbered by level. So the last painted node
+// over a pixel is the covering node of highest index, also after an edit sets a node's level
+// below its parent's (the node then shows its new level, as in the pixel map). key = index + 1;
+// key 0 means "not covered".
+inline std::uint32_t paint_key(std::size_t node) { return static_cast<std::uint32_t>(node) + 1u; }
 
 // Per spline: 1 if the painter may skip it because a painted parent or child of its node holds
 // a bit-identical spline and is painted later (render.cpp). `paints` flags the painted nodes.

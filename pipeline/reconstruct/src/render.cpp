@@ -23,8 +23,7 @@ std::vector<std::uint16_t> render_interpolated(const Channel& channel, int w, in
 using detail::check_channel;
 using detail::check_image;
 using detail::has_shape;
-using detail::key_level;
-using detail::level_key;
+using detail::paint_key;
 using detail::painted;
 
 void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int image_h,
@@ -167,10 +166,7 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
                 hash[s] = spline_hash(sp, s);
         },
         64);
-    auto later = [&](std::size_t a, std::size_t b) {  // a after b in painting order
-        const std::uint32_t ka = level_key(ch.kind, t.level[a]), kb = level_key(ch.kind, t.level[b]);
-        return ka != kb ? ka > kb : a > b;
-    };
+    auto later = [&](std::size_t a, std::size_t b) { return paint_key(a) > paint_key(b); };  // a painted after b
     parallel_for(
         nodes, threads,
         [&](int, std::size_t n) {
@@ -226,9 +222,8 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     std::vector<std::vector<std::uint32_t>> keys(static_cast<std::size_t>(threads));
     std::vector<RasterScratch> scratch(static_cast<std::size_t>(threads));
     parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { keys[t].assign(npix, 0); });
-    const TreeKind kind = ch.kind;
     // Costly nodes first (control points as the cost estimate), so no thread is left with a
-    // big node at the end. The result is a max over nodes, independent of the order.
+    // big node at the end. The result is a max of paint keys, independent of the order.
     std::vector<std::uint32_t> order(nodes);
     if (threads > 1) {
         const auto& sp = ch.splines;
@@ -247,7 +242,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             const std::uint32_t n = order[i];
             RasterScratch& sc = scratch[static_cast<std::size_t>(worker)];
             std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
-            const std::uint32_t key = level_key(kind, ch.tree.level[n]);
+            const std::uint32_t key = paint_key(n);
             sc.samples.clear();
             detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
                                         opt.max_spacing_px, clip, sc.samples, skip.data());
@@ -256,7 +251,6 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             });
         },
         4);
-    const std::uint16_t root = ch.tree.level[0];
     parallel_for(
         chh, threads,
         [&](int, std::size_t j) {
@@ -264,7 +258,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             for (std::size_t i = 0; i < cw; ++i) {
                 std::uint32_t k = 0;
                 for (const auto& kb : keys) k = std::max(k, kb[j * cw + i]);
-                dst[i] = k == 0 ? root : key_level(kind, k);
+                dst[i] = ch.tree.level[k == 0 ? 0 : k - 1];
             }
         },
         16);
@@ -290,9 +284,7 @@ std::vector<std::uint16_t> naive_render_channel(const Channel& ch, int w, int h,
     std::vector<std::uint32_t> order;
     for (std::size_t n = 1; n < ch.tree.size(); ++n)
         if (painted(ch, opt, n)) order.push_back(static_cast<std::uint32_t>(n));
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        return ch.kind == TreeKind::Max ? ch.tree.level[a] < ch.tree.level[b] : ch.tree.level[a] > ch.tree.level[b];
-    });
+    // In tree order (paint_rules.hpp): the nodes as they are numbered.
     std::vector<std::uint8_t> mask;
     for (std::uint32_t n : order) {
         naive_rasterize_node(ch.splines, n, w, h, mask, opt.max_spacing_px);
@@ -343,10 +335,8 @@ std::uint32_t covering_node(const Channel& ch, int w, int h, int x, int y, Cover
     std::uint32_t best = 0;
     for (std::uint32_t v = 1; v < n; ++v) {
         if (!has_shape(ch, v)) continue;
-        if (painted_rule) {
+        if (painted_rule) {  // nodes in tree order: a later covering node is painted over `best`
             if (has_removed && ch.removed[v] != 0) continue;
-            const std::uint16_t lv = ch.tree.level[v], lb = ch.tree.level[best];
-            if (best != 0 && (ch.kind == TreeKind::Max ? lv < lb : lv > lb)) continue;
         } else if (best != 0 && ch.tree.depth[v] < ch.tree.depth[best]) {
             continue;
         }

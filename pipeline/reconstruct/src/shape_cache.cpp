@@ -16,7 +16,6 @@ namespace {
 
 using detail::check_channel;
 using detail::has_shape;
-using detail::level_key;
 using detail::painted;
 
 // Regions from this many pixels are composited on several threads.
@@ -285,16 +284,11 @@ void render_region(const Channel& ch, int w, int h, PixelRect region, const Rend
         render_region(ch, w, h, region, opt, image, static_cast<const NodeBBoxCache*>(nullptr));
         return;
     }
-    // The nodes whose shape meets the region, front to back (the node painted last first):
-    // the first node to reach a pixel has the largest key there, i.e. render_channel's value.
-    // Equal keys paint equal levels, so ties need no particular order.
-    std::vector<std::uint64_t> items;  // key << 32 | node, sorted descending
-    for (std::size_t v = 1; v < ch.tree.size(); ++v)
-        if (painted(ch, opt, v) && !intersect(cache.extent[v], clip).empty())
-            items.push_back(std::uint64_t{level_key(ch.kind, ch.tree.level[v])} << 32 | v);
-    std::sort(items.begin(), items.end(), std::greater<>());
-    std::vector<std::uint32_t> nodes(items.size());
-    for (std::size_t i = 0; i < items.size(); ++i) nodes[i] = static_cast<std::uint32_t>(items[i]);
+    // The nodes whose shape meets the region, front to back (the node painted last first, i.e.
+    // descending index, paint_rules.hpp): the first node to reach a pixel is render_channel's.
+    std::vector<std::uint32_t> nodes;
+    for (std::size_t v = ch.tree.size(); v-- > 1;)
+        if (painted(ch, opt, v) && !intersect(cache.extent[v], clip).empty()) nodes.push_back(static_cast<std::uint32_t>(v));
 
     // Large regions (a big node moved or was removed) in row bands over the threads: bands are
     // disjoint, so the result does not depend on the split. Small ones are not worth a thread.

@@ -198,8 +198,8 @@ void render_region(const Channel& channel, int w, int h, PixelRect region,
 
 // The node whose union of discs covers pixel (x, y) (same discs and predicate as the renderer),
 // by one of two rules; 0 (the root) when no node covers it or the pixel is outside the image.
-//   Painted: the node reconstruct paints there (removed nodes skipped; the highest level for a
-//            max-tree, the lowest for a min-tree, the later node on ties). For `locate`.
+//   Painted: the node reconstruct paints there (removed nodes skipped; the covering node painted
+//            last, i.e. of highest index: nodes are painted in tree order). For `locate`.
 //   Deepest: the node of largest tree depth, removed nodes included (the later one on ties), so
 //            that an edit selector can also pick what was removed. For `edit`.
 // `boxes` (a bbox cache of the channel, optional) skips nodes whose bbox misses the pixel.
