@@ -736,6 +736,16 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
 }
 
 
+void snap_control_points(Document& doc) {
+    if (!doc.packed || !(doc.quant_step > 0)) return;
+    for (Channel& ch : doc.channels)
+        for (std::vector<float>* values : {&ch.splines.x, &ch.splines.y, &ch.splines.r})
+            for (float& v : *values) {
+                const double q = std::nearbyint(static_cast<double>(v) / doc.quant_step);  // as serialize codes it
+                if (std::fabs(q) <= kCpMaxAbs) v = static_cast<float>(static_cast<std::int32_t>(q) * doc.quant_step);  // as deserialize
+            }
+}
+
 StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> bytes) {
     if (path == "-") fail(kExitUsage, "cannot stage stdout: give a file path");
     namespace fs = std::filesystem;

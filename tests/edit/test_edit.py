@@ -8,7 +8,7 @@ import unittest
 
 import jsonschema
 import numpy as np
-from skimage import io
+from skimage import data, io
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "..", "..")
@@ -168,6 +168,11 @@ class Operations(EditCase):
         img = self.render(self.edit(spt, script({"op": "set_level", "nodes": {"ids": [1]}, "shift": -40})))
         self.assertEqual(img[60, 80], 60)
         self.assertEqual(img[60, 60], 200)
+        # Below its parent's level: the inner disc still shows its own level (tree order), in the
+        # spline render as in the pixel map. Integer-valued numbers count as integers.
+        img = self.render(self.edit(spt, script({"op": "set_level", "nodes": {"ids": [2.0]}, "level": 40.0})))
+        self.assertEqual(img[60, 60], 40)
+        self.assertEqual(img[60, 80], 100)
 
     def test_delete_points(self):
         spt = self.encode(rectangle_image())
@@ -222,6 +227,26 @@ class Operations(EditCase):
         (c, a) = centroid_area(img == 220)
         self.assertAlmostEqual(c[0], 90, delta=0.5)
 
+
+    def test_paste_into_a_container_that_still_has_skeletons(self):
+        src = self.path("target.png")
+        io.imsave(src, disc_image(cx=30, r=15, level=100), check_contrast=False)
+        st("tree", src, "-o", self.path("t.spt"), "-q")
+        st("skeletonize", self.path("t.spt"), "-o", self.path("k.spt"), "-q")
+        st("fit-splines", self.path("k.spt"), "-o", self.path("f.spt"), "-q")
+        source = self.encode(disc_image(cx=60, r=10, level=220), "source")
+        out = self.edit(self.path("f.spt"), script({"op": "paste", "from": source, "nodes": {"ids": [1]}, "offset": [30, 0]}))
+        self.assertEqual(self.node_count(out), self.node_count(self.path("f.spt")) + 1)
+        self.assertEqual(self.render(out)[60, 90], 220)
+
+    def test_render_is_the_image_of_the_written_container(self):
+        # A move off the 1/8 px storage grid: the written control points are snapped to it, and
+        # --render draws those, not the unsnapped ones.
+        spt = self.encode(data.camera()[::4, ::4])
+        out = self.path("moved.spt")
+        st("edit", spt, self.write_script(script({"op": "translate", "by": [0.3, 0.3]})), "-o", out, "--render",
+           self.path("moved.png"))
+        np.testing.assert_array_equal(io.imread(self.path("moved.png")), self.render(out))
 
     def test_perturb_is_seeded_and_keeps_the_shape(self):
         spt = self.encode(nested_image())
@@ -397,6 +422,8 @@ class SchemaAndScripts(unittest.TestCase):
             {"splinetree_edit": 1, "operations": [{"op": "set_level", "nodes": "all"}]},
             {"splinetree_edit": 1, "operations": [{"op": "remove", "region": {"rect": [0, 0, 1, 1]}}]},
             {"splinetree_edit": 1, "operations": [{"op": "add_spline", "points": [[1, 2, 3]]}]},
+            {"splinetree_edit": 1, "operations": [{"op": "add_spline", "nodes": "all", "points": [[1, 2, -1]]}]},
+            {"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"pixel": [1, 2]}, "region": {"circle": [60, 40, -1]}}]},
         ]
         for s in bad:
             with self.assertRaises(jsonschema.ValidationError, msg=json.dumps(s)):

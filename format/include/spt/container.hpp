@@ -22,6 +22,11 @@ std::vector<std::uint8_t> serialize(const Document& doc, int threads = 0);
 // Parse bytes; `name` (file name) appears in every error message. Throws spt::Error(kExitData).
 Document deserialize(std::span<const std::uint8_t> bytes, const std::string& name);
 
+// A packed document's control points as its serialization stores and reads them back (each
+// coordinate to the nearest multiple of quant_step; values out of the coder's range are left for
+// serialize to refuse). An edited document rendered after this is the image of the written file.
+void snap_control_points(Document& doc);
+
 // Files and pipes: path "-" is stdin/stdout. Writes go to a temporary file in the target
 // folder, renamed into place only when complete; stdout is refused when it is a terminal.
 Document read_container(const std::string& path);

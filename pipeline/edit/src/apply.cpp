@@ -258,6 +258,8 @@ std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document&
                 ++*splines_added;
             }
         builder.end_node();
+        // Pasted nodes come without skeletons (their splines are the geometry).
+        if (ch.has_skeletons) ch.skeletons.node_branch_offset.push_back(ch.skeletons.node_branch_offset.back());
     }
     ch.splines = std::move(builder.out);
     build_children(t);
@@ -478,6 +480,8 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
         return c.pixel_node.size() == std::size_t(doc.width) * doc.height;
     });
     doc.edits.push_back(script.canonical);
+    // Control points moved off the storage grid would render here otherwise than the written file.
+    snap_control_points(doc);
     return reports;
 }
 

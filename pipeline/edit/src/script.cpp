@@ -43,6 +43,13 @@ struct Node {
         return v;
     }
     long long integer(long long lo, long long hi) const {
+        // JSON Schema counts 1.0 as an integer (and Python's json writes floats that way).
+        if (value.is_number_float()) {
+            const double d = value.get<double>();
+            if (!(d == std::floor(d)) || !(d >= double(lo) && d <= double(hi)))
+                bad("expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+            return static_cast<long long>(d);
+        }
         if (!value.is_number_integer() && !value.is_number_unsigned()) bad("expected an integer");
         const long long v = value.is_number_unsigned() ? static_cast<long long>(std::min<std::uint64_t>(value.get<std::uint64_t>(), std::uint64_t(hi) + 1))
                                                        : value.get<long long>();
