@@ -306,8 +306,9 @@ class Selectors(EditCase):
         self.assertEqual(self.count(spt, {"intersect": [{"ids": [1, 2]}, {"ids": [2, 3]}]}), 1)
         # The compact preset quantizes to 10 layers: every node sits on one of the 11 levels.
         self.assertEqual(self.count(spt, {"layers": 10}), n)
-        # Inside: nodes whose shape (discs of radius r + 0.5 around the curve, bounded by the
-        # control points' x - r etc.) lies in the rectangle, recomputed from the control points.
+        # Inside: a node whose control-point bound (discs of radius r + 0.5 around the curve lie
+        # within the control points' x - r etc.) is in the rectangle is selected; others may be
+        # too, by their rendered shape (test_inside_selects_a_node_by_its_rendered_shape).
         def inside_rect(x, rect):
             cps = [p for sp in x["splines"] for p in sp["control_points"]]
             if not cps:
@@ -316,9 +317,24 @@ class Selectors(EditCase):
             y0 = min(p[1] - p[2] - 0.5 for p in cps); y1 = max(p[1] + p[2] + 0.5 for p in cps)
             return np.ceil(x0) >= rect[0] and np.ceil(y0) >= rect[1] and np.floor(x1) <= rect[2] and np.floor(y1) <= rect[3]
         rect = [0, 0, 120, 120]
-        want = sum(1 for x in nodes if inside_rect(x, rect))
-        self.assertGreater(want, 10)
-        self.assertEqual(self.count(spt, {"inside": rect}), want)
+        want = [i for i, x in enumerate(nodes) if inside_rect(x, rect)]
+        self.assertGreater(len(want), 10)
+        self.assertEqual(self.count(spt, {"intersect": [{"inside": rect}, {"ids": want}]}), len(want))
+        self.assertGreater(self.count(spt, {"inside": rect}), len(want))
+
+    def test_inside_selects_a_node_by_its_rendered_shape(self):
+        # The rectangle of a node's rendered mask holds the node; one pixel less on a side does
+        # not (the control points alone bound the shape too loosely to decide).
+        spt = self.encode(data.camera()[::4, ::4])
+        selected = lambda sel: json.loads(st("edit", spt, self.write_script(script(
+            {"op": "remove", "nodes": {"intersect": [sel, {"ids": [node]}]}, "allow_empty": True})),
+            "-o", self.path("o.spt"), "--report").stdout.strip().splitlines()[-1])["nodes"]
+        for node in (1, 5, 48, 120):
+            st("reconstruct", spt, "--mask", str(node), "-o", self.path("mask.png"))
+            ys, xs = np.nonzero(io.imread(self.path("mask.png")))
+            rect = [int(xs.min()), int(ys.min()), int(xs.max()), int(ys.max())]
+            self.assertEqual(selected({"inside": rect}), 1, f"node {node} in {rect}")
+            self.assertEqual(selected({"inside": [rect[0] + 1, rect[1], rect[2], rect[3]]}), 0, f"node {node}")
 
     def test_pixel_selector_agrees_with_the_pixel_map(self):
         # A lossless container answers from its pixel map; after a no-op geometric edit the map

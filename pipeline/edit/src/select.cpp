@@ -140,13 +140,32 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
             for (std::size_t i = 0; i < n; ++i) mask[i] = std::binary_search(chosen.begin(), chosen.end(), t.level[i]);
             break;
         }
-        case SelectorKind::Inside:
+        case SelectorKind::Inside: {
+            // The control points bound the shape from outside: a bound inside the rectangle
+            // settles it, and so does a bound that misses it. In between, the covered pixels
+            // themselves (clipped to the image, as rendered) decide.
+            auto within = [&](double x0, double y0, double x1, double y1) {
+                return std::ceil(x0) >= s.rect[0] && std::ceil(y0) >= s.rect[1] && std::floor(x1) <= s.rect[2] &&
+                       std::floor(y1) <= s.rect[3];
+            };
+            RasterScratch scratch;
+            NodeMask shape;
             for (std::uint32_t i = 0; i < n; ++i) {
                 const Extent e = shape_extent(ch, i);
-                mask[i] = !e.empty && std::ceil(e.x0) >= s.rect[0] && std::ceil(e.y0) >= s.rect[1] &&
-                          std::floor(e.x1) <= s.rect[2] && std::floor(e.y1) <= s.rect[3];
+                if (e.empty) continue;
+                if (within(e.x0, e.y0, e.x1, e.y1)) {
+                    mask[i] = 1;
+                    continue;
+                }
+                const bool misses = std::floor(e.x1) < s.rect[0] || std::floor(e.y1) < s.rect[1] ||
+                                    std::ceil(e.x0) > s.rect[2] || std::ceil(e.y0) > s.rect[3];
+                if (misses || !ch.has_splines) continue;  // without splines the extent is the CC's bbox
+                rasterize_node(ch.splines, i, int(doc.width), int(doc.height), scratch, shape, kDefaultSampleSpacing);
+                mask[i] = shape.width > 0 &&
+                          within(shape.x0, shape.y0, shape.x0 + shape.width - 1, shape.y0 + shape.height - 1);
             }
             break;
+        }
         case SelectorKind::Union:
             for (const Selector& o : s.operands) {
                 const Mask m = select_nodes(doc, ch, o, file);
