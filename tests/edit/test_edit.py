@@ -228,6 +228,22 @@ class Operations(EditCase):
         self.assertAlmostEqual(c[0], 90, delta=0.5)
 
 
+    def test_pixel_map_shows_removed_nodes_as_their_parent(self):
+        # A lossless container keeps its pixel map: `reconstruct --source tree` and the selectors
+        # that read it (layers) see an edit's removals too.
+        src = self.path("nested.png")
+        io.imsave(src, nested_image(), check_contrast=False)
+        st("encode", src, "--lossless", "-o", self.path("l.spt"), "-q")
+        out = self.edit(self.path("l.spt"), script({"op": "remove", "nodes": {"ids": [2]}}))
+        st("reconstruct", out, "--source", "tree", "-o", self.path("tree.png"))
+        img = io.imread(self.path("tree.png"))
+        self.assertEqual(img[60, 60], 100)
+        self.assertEqual(img[60, 80], 100)
+        picked = json.loads(st("edit", out, self.write_script(script(
+            {"op": "set_level", "nodes": {"intersect": [{"layers": 2}, {"levels": [200, None]}]}, "shift": 0,
+             "allow_empty": True})), "-o", self.path("o.spt"), "--report").stdout.strip().splitlines()[-1])["nodes"]
+        self.assertEqual(picked, 0)
+
     def test_paste_into_a_container_that_still_has_skeletons(self):
         src = self.path("target.png")
         io.imsave(src, disc_image(cx=30, r=15, level=100), check_contrast=False)

@@ -64,7 +64,7 @@ double attribute_value(const Document& doc, const NodeArrays& t, std::uint32_t n
 
 // The channel's current levels per pixel (pixel map if present, else rendered from splines).
 std::vector<std::uint16_t> channel_levels(const Document& doc, const Channel& ch) {
-    if (ch.pixel_node.size() == std::size_t(doc.width) * doc.height) return levels_from_pixel_map(ch.tree, ch.pixel_node);
+    if (ch.pixel_node.size() == std::size_t(doc.width) * doc.height) return levels_from_pixel_map(ch.tree, ch.pixel_node, ch.removed);
     if (!ch.has_splines) return std::vector<std::uint16_t>(std::size_t(doc.width) * doc.height, ch.tree.level[0]);
     return render_channel(ch, int(doc.width), int(doc.height));
 }

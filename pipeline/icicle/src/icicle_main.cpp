@@ -36,7 +36,7 @@ std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel
             options.threads = threads;
             planes.planes.push_back(spt::render_channel(c, w, h, options));
         } else {
-            planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node));
+            planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
         }
     }
     int channels = 0;

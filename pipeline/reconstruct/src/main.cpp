@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
                             spt::fail(spt::kExitData, input + ": channel " + c.name +
                                                           " has no pixel map: --source tree needs a lossless container "
                                                           "(tree output, or encode/pack with --lossless)");
-                        planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node));
+                        planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
                     } else {
                         spt::RenderOptions options;
                         options.threads = common.threads;

@@ -612,9 +612,15 @@ void quantize_tree_levels(ComponentTree& tree, const std::vector<std::uint16_t>&
     simplify_tree(tree, keep);
 }
 
-std::vector<std::uint16_t> levels_from_pixel_map(const NodeArrays& nodes, const std::vector<std::uint32_t>& pixel_node) {
+std::vector<std::uint16_t> levels_from_pixel_map(const NodeArrays& nodes, const std::vector<std::uint32_t>& pixel_node,
+                                                 const std::vector<std::uint8_t>& removed) {
+    // Per node, the level it shows: parents come first, so a removed node takes its parent's.
+    std::vector<std::uint16_t> shown(nodes.level);
+    if (removed.size() == shown.size())
+        for (std::size_t n = 1; n < shown.size(); ++n)
+            if (removed[n] != 0) shown[n] = shown[nodes.parent[n]];
     std::vector<std::uint16_t> out(pixel_node.size());
-    for (std::size_t p = 0; p < out.size(); ++p) out[p] = nodes.level[pixel_node[p]];
+    for (std::size_t p = 0; p < out.size(); ++p) out[p] = shown[pixel_node[p]];
     return out;
 }
 

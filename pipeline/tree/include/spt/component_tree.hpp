@@ -51,7 +51,9 @@ inline double complexity(const NodeArrays& t, std::size_t n) {
     return t.area[n] > 0 ? double(t.perimeter[n]) / double(t.area[n]) : 0.0;
 }
 
-// The channel image rebuilt from the pixel map: level of each pixel's node.
-std::vector<std::uint16_t> levels_from_pixel_map(const NodeArrays& nodes, const std::vector<std::uint32_t>& pixel_node);
+// The channel image rebuilt from the pixel map: level of each pixel's node, or with `removed`
+// (per node, non-zero: removed by an edit) of its nearest ancestor that is not removed.
+std::vector<std::uint16_t> levels_from_pixel_map(const NodeArrays& nodes, const std::vector<std::uint32_t>& pixel_node,
+                                                 const std::vector<std::uint8_t>& removed = {});
 
 }  // namespace spt
