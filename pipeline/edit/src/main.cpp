@@ -28,6 +28,17 @@ nlohmann::json report_line(const spt::edit::Script& script, const spt::edit::Ope
             {"splines", r.splines_touched}, {"nodes_added", r.nodes_added}};
 }
 
+// How errors name a document the scripts edited: its input and the scripts (an edit can be what
+// made it unwritable or unrenderable, e.g. points moved to infinity).
+std::string edited_name(const std::string& input, const std::vector<spt::edit::Script>& scripts) {
+    std::string name = input + " edited by ";
+    for (std::size_t i = 0; i < scripts.size(); ++i) {
+        if (i > 0) name += ", ";
+        name += scripts[i].file;
+    }
+    return name;
+}
+
 spt::PlaneImage render(const spt::Document& doc, int threads) {
     spt::RenderOptions options;
     options.threads = threads;
@@ -90,14 +101,15 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
         start = Clock::now();
         if (!job.output.empty())
             staged->push_back(spt::stage_file(
-                job.output, spt::naming_file(job.input, [&] { return spt::serialize(*doc, o.threads); })));
+                job.output, spt::naming_file(edited_name(job.input, scripts), [&] { return spt::serialize(*doc, o.threads); })));
         const double write_ms = ms_since(start);
 
         std::shared_ptr<const spt::PlaneImage> planes;
         double render_ms = 0;
         if (!job.image.empty()) {
             start = Clock::now();
-            planes = std::make_shared<const spt::PlaneImage>(render(*doc, o.threads));
+            planes = std::make_shared<const spt::PlaneImage>(
+                spt::naming_file(edited_name(job.input, scripts), [&] { return render(*doc, o.threads); }));
             render_ms = ms_since(start);
         }
         return [=, &job, &o] {
@@ -271,7 +283,7 @@ int main(int argc, char** argv) {
             try {
                 start = Clock::now();
                 if (!output.empty()) {
-                    auto bytes = spt::naming_file(input, [&] { return spt::serialize(doc, common.threads); });
+                    auto bytes = spt::naming_file(edited_name(input, parsed), [&] { return spt::serialize(doc, common.threads); });
                     if (output == "-")
                         to_stdout = std::move(bytes);
                     else
@@ -282,7 +294,8 @@ int main(int argc, char** argv) {
                 // Debian's OIIO, ~260 shared libraries: ~0.3 s on a 2-core machine).
                 if (!render_path.empty()) {
                     start = Clock::now();
-                    const spt::PlaneImage planes = render(doc, common.threads);
+                    const spt::PlaneImage planes =
+                        spt::naming_file(edited_name(input, parsed), [&] { return render(doc, common.threads); });
                     render_ms = ms_since(start);
                     start = Clock::now();
                     staged.push_back(spt::stage_document_image(render_path, doc, planes));
