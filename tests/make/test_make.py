@@ -417,6 +417,13 @@ class InputsAndIdentity(Workdir):
         second = subprocess.run(private, capture_output=True, text=True, env=dict(os.environ, PATH="/usr/bin:/bin"))
         self.assertEqual(ran_lines(second.stderr), [f"encode {self.path('img', 'camera.png')}"], second.stderr)
 
+    def test_one_key_per_parameter_value(self):
+        write_images(self.path("img"), NAMES[:1])
+        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact", "tolerance": 1}}
+        make(self.manifest(doc), "-q")
+        doc["encode"]["tolerance"] = 1.0
+        self.assertIn("nothing to do", make(self.manifest(doc)).stderr)
+
     def test_long_names_and_publishing_errors(self):
         write_images(self.path("img"), NAMES[:1])
         long_name = "n" * 248

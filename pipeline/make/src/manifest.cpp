@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -210,7 +211,10 @@ std::vector<std::string> options_to_args(const json& options, const std::string&
             args.push_back(v.get<std::string>());
         } else if (v.is_number()) {
             args.push_back("--" + k);
-            args.push_back(v.dump());
+            // One spelling per value, so that 1 and 1.0 give the same key.
+            const double d = v.get<double>();
+            const bool whole = v.is_number_float() && d == std::floor(d) && std::fabs(d) < 9.0e15;
+            args.push_back(whole ? json(static_cast<long long>(d)).dump() : v.dump());
         } else {
             fail(kExitData, where + ": option " + k + " must be a boolean, number or string");
         }
