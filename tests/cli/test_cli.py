@@ -55,6 +55,12 @@ class LosslessRoundTrip(Workdir):
         out = io.imread(self.path("out.png"))
         self.assertEqual(out.dtype, np.uint16)
         np.testing.assert_array_equal(out, cam16)
+        # 16-bit PNM: OpenImageIO 2.4's writer garbles the samples, so it is refused (it used to
+        # be written as 8 bits, silently).
+        r = st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("out.pgm"), check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+        self.assertIn("16-bit PNM output is lossy", r.stderr.decode())
+        self.assertFalse(os.path.exists(self.path("out.pgm")))
 
     def test_rgb_is_three_ycbcr_trees(self):
         rgb = data.astronaut()[::2, ::2]
@@ -183,6 +189,39 @@ class BadInput(Workdir):
             self.assertEqual(result.returncode, 65, result.stderr)
             self.assertIn(needle, result.stderr.decode())
             self.assertEqual(set(os.listdir(self.dir)), keep)
+
+
+class ReconstructOptions(Workdir):
+    """Option checks of reconstruct and inspect (found by a review of the two tools)."""
+
+    def setUp(self):
+        super().setUp()
+        io.imsave(self.path("g.png"), data.camera()[::8, ::8], check_contrast=False)
+        st("encode", self.path("g.png"), "--lossless", "-o", self.path("g.spt"), "-q")
+
+    def refused(self, args, code, needle):
+        r = st(*args, check=False)
+        message = r.stderr.decode()
+        self.assertEqual(r.returncode, code, message)
+        self.assertEqual(message.count("\n"), 1, message)
+        self.assertIn(needle, message)
+        self.assertFalse(os.path.exists(self.path("x.png")))
+
+    def test_bad_values_are_refused_in_one_line(self):
+        g = self.path("g.spt")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--mask", "-5"], 64, "--mask: must be a number >= 0 (got -5)")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--source", "tree", "--nodes", "5"], 64, "not with --source tree")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", "1,"], 64, "g.spt: node list '1,': an empty item")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", " 5"], 64, "is not a node id")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", "5-3"], 64, "5-3 is a reversed range")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", "99999"], 64, "g.spt: node list")
+        self.refused(["inspect", g, "--node", "99999"], 64, "g.spt: node 99999")
+        self.refused(["inspect", g, "--channel", "Z", "--node", "3"], 64, "g.spt: ")
+        self.refused(["locate", g, "-1", "2"], 64, "not in range 0 to 268435456")
+
+    def test_the_roots_mask_is_the_whole_image(self):
+        st("reconstruct", self.path("g.spt"), "--mask", "0", "-o", self.path("root.png"))
+        self.assertEqual(io.imread(self.path("root.png")).min(), 255)
 
 
 class OutputPaths(Workdir):

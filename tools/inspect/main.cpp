@@ -22,8 +22,8 @@ int main(int argc, char** argv) {
         argc, argv, "inspect", "Print the header, chunks, channels and node attributes of a .spt container",
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("file", file, "Container to inspect (- = stdin)")->required();
-            app.add_flag("--json", json, "Print JSON (schemas/inspect.schema.json)");
-            app.add_option("--node", node, "Print this node's attributes, branches and splines")->check(CLI::NonNegativeNumber);
+            app.add_flag("--json", json, "Print JSON: the summary follows schemas/inspect.schema.json; with --node, that node's object");
+            app.add_option("--node", node, "Print this node's attributes, branches and splines")->check(spt::kNonNegative);
             app.add_flag("--meta", raw_meta, "Print the META chunk's JSON object (schemas/meta.schema.json)");
             app.add_option("--channel", channel, "Channel name or index for --node (default: the first)");
         },
@@ -38,12 +38,14 @@ int main(int argc, char** argv) {
             }
             if (node >= 0) {
                 if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
-                const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);
-                if (json) std::cout << shown(spt::inspect_node(doc, c, static_cast<std::uint64_t>(node)), 2) << "\n";
-                else std::cout << spt::inspect_node_text(doc, c, static_cast<std::uint64_t>(node));
+                spt::naming_file(name, [&] {
+                    const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);
+                    if (json) std::cout << shown(spt::inspect_node(doc, c, static_cast<std::uint64_t>(node)), 2) << "\n";
+                    else std::cout << spt::inspect_node_text(doc, c, static_cast<std::uint64_t>(node));
+                });
                 return;
             }
-            if (!channel.empty()) spt::resolve_channel(doc, channel);  // validate the name
+            if (!channel.empty()) spt::naming_file(name, [&] { return spt::resolve_channel(doc, channel); });  // validate the name
             if (json) std::cout << shown(spt::inspect_summary(doc, info), 2) << "\n";
             else std::cout << spt::inspect_summary_text(doc, info);
         });

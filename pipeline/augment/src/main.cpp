@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
                            "Output prefix: writes PREFIX-0001.png ... PREFIX-N.png; with several inputs it must "
                            "contain {stem} (the input's file name without extension), e.g. out/{stem}")
                 ->required();
-            app.add_option("-n,--count", count, "Variants per input")->required()->check(CLI::PositiveNumber);
+            app.add_option("-n,--count", count, "Variants per input")->required()->check(spt::kPositive);
             app.add_option("--seed", seed, "Seed: the same seed gives the same images, byte for byte, for any -j")
                 ->capture_default_str();
             app.add_option("--nodes", nodes_text, "Nodes to perturb, e.g. 1,5,10-20 (default: every node but the root)");

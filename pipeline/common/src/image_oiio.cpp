@@ -146,6 +146,11 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
     const bool is_float_format = std::string(output->format_name()) == "openexr";
+    // OpenImageIO before 2.5 garbles 16-bit PNM samples on write (most pixels off, some by the
+    // full range): refused rather than written wrong.
+    if (bit_depth == 16 && std::string(output->format_name()) == "pnm" && OIIO::openimageio_version() < 20500)
+        fail(kExitUsage, shown + ": 16-bit PNM output is lossy in OpenImageIO " + OIIO_VERSION_STRING +
+                             " (its writer garbles the samples): write PNG or TIFF for 16 bits");
     const int max_value = bit_depth == 8 ? 255 : 65535;
     OIIO::TypeDesc type = is_float_format ? OIIO::TypeDesc::HALF
                                           : (bit_depth == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
@@ -153,6 +158,8 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
     if (channels == 2) spec.channelnames = {"Y", "A"};
     spec.attribute("oiio:UnassociatedAlpha", 1);  // samples are straight (not premultiplied)
+    // Writers that size their samples from this attribute (PNM) would write 16-bit data as 8-bit.
+    if (!is_float_format) spec.attribute("oiio:BitsPerSample", bit_depth == 8 ? 8 : 16);
     // zlib level 3: 2.3x faster than the default 6 for ~7% larger files (rebuilt images are
     // previews and pipeline outputs; the container is the archive).
     spec.attribute("png:compressionLevel", 3);

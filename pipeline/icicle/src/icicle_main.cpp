@@ -91,12 +91,12 @@ int main(int argc, char** argv) {
                                        "control-points"}))
                 ->capture_default_str();
             app.add_option("--select", select, "Outline these nodes in red, e.g. 3,7,10-12 (and highlight them in the image)");
-            app.add_option("--zoom", zoom, "Plot only the subtree of this node")->check(CLI::NonNegativeNumber);
+            app.add_option("--zoom", zoom, "Plot only the subtree of this node")->check(spt::kNonNegative);
             app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
             app.add_option("--width", width, "Width of the icicle panel in pixels")->capture_default_str();
             app.add_option("--height", height, "Height of the icicle panel in pixels")->capture_default_str();
             app.add_option("--merge-below", merge_below, "Merge runs of sibling nodes narrower than this (pixels)")
-                ->check(CLI::PositiveNumber)->capture_default_str();
+                ->check(spt::kPositive)->capture_default_str();
             app.add_flag("--with-image", with_image, "Put the rendered image (selected nodes in red) left of the plot");
         },
         [&](const spt::CommonOptions& common) {

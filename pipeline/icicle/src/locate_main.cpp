@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("input", input, "Container ('-' = stdin)")->required();
             app.add_option("pixel", coords, "X Y: column (0 = left) and row (0 = top); more X Y pairs may follow")
-                ->required()->check(CLI::NonNegativeNumber);
+                ->required()->check(CLI::Range(0, 1 << 28));
             app.add_flag("--json", json, "Print JSON (one object per pixel, one per line)");
             app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
             app.add_option("--source", source, "tree (pixel map), splines, or auto (pixel map when present)")

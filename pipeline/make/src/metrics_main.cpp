@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
             app.add_option("rebuilt", rebuilt, "Rebuilt image")->required();
             app.add_option("-o,--output", output, "Output JSON ('-' = stdout)")->required();
             app.add_option("--thumbnail-size", size, "Longest side of the thumbnails (px)")
-                ->check(CLI::PositiveNumber)->capture_default_str();
+                ->check(spt::kPositive)->capture_default_str();
         },
         [&](const spt::CommonOptions&) {
             namespace fs = std::filesystem;

@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
             app.add_option("--highlight", highlight, "Paint these nodes' shapes in red over the image");
             app.add_option("--overlay", overlay, "Draw splines or control points (colour = degree)")
                 ->check(CLI::IsMember({"splines", "cps"}));
-            app.add_option("--mask", mask_node, "Write one node's binary shape instead of the image");
+            app.add_option("--mask", mask_node, "Write one node's binary shape instead of the image (0, the root: every pixel)")
+                ->check(spt::kNonNegative);
             app.add_option("--channel", channel_name, "Channel for --nodes/--highlight/--overlay/--mask (default: first)");
             app.add_flag("--raw-channels", raw_channels, "Write the stored planes (e.g. Y Cb Cr) without colour conversion");
             app.add_flag("--timing", timing, "Print phase timings (decode, render, write; ms) as JSON on stderr");
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
                 return true;
             }();
             if (source == "auto") source = all_splines ? "splines" : "tree";
+            if (source == "tree" && (!nodes_text.empty() || interpolate))
+                spt::fail(spt::kExitUsage, "--nodes and --interpolate render splines: not with --source tree");
             if (source == "splines" && !all_splines)
                 spt::fail(spt::kExitData, input + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
                                                   "or use --source tree");
@@ -65,7 +68,7 @@ int main(int argc, char** argv) {
             std::vector<std::uint8_t> subset;
             std::vector<std::uint32_t> subset_nodes;
             if (!nodes_text.empty()) {
-                subset_nodes = spt::parse_node_list(nodes_text, selected.tree.size());
+                subset_nodes = spt::naming_file(input, [&] { return spt::parse_node_list(nodes_text, selected.tree.size()); });
                 subset.assign(selected.tree.size(), 0);
                 for (auto n : subset_nodes) subset[n] = 1;
             }
@@ -74,8 +77,11 @@ int main(int argc, char** argv) {
                 if (std::size_t(mask_node) >= selected.tree.size())
                     spt::fail(spt::kExitUsage, input + ": --mask " + std::to_string(mask_node) + " is not a node");
                 if (!selected.has_splines) spt::fail(spt::kExitData, input + ": --mask needs splines");
-                mask = spt::naming_file(input,
-                                        [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
+                if (mask_node == 0)
+                    mask.assign(std::size_t(w) * h, 1);  // the root is the whole image (the background)
+                else
+                    mask = spt::naming_file(input,
+                                            [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
             } else {
                 for (const auto& c : doc.channels) {
                     planes.names.push_back(c.name);
@@ -114,7 +120,7 @@ int main(int argc, char** argv) {
                 if (!selected.has_splines) spt::fail(spt::kExitData, input + ": overlays need splines");
                 std::vector<std::uint32_t> chosen;
                 if (!highlight.empty()) {
-                    chosen = spt::parse_node_list(highlight, selected.tree.size());
+                    chosen = spt::naming_file(input, [&] { return spt::parse_node_list(highlight, selected.tree.size()); });
                     spt::highlight_nodes(selected.splines, chosen, w, h, rgb.data());
                 }
                 if (!overlay.empty()) {

@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "spt/cli_checks.hpp"
 #include "spt/errors.hpp"
 
 #ifndef SPLINETREE_VERSION

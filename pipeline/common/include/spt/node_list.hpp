@@ -19,12 +19,12 @@ inline std::vector<std::uint32_t> parse_node_list(const std::string& text, std::
     std::vector<std::uint32_t> nodes;
     std::stringstream stream(text);
     std::string item;
-    auto number = [&](const std::string& digits) {
-        std::size_t used = 0;
-        const unsigned long v = std::stoul(digits, &used);
-        if (used != digits.size() || digits.empty() || digits[0] == '-' || digits[0] == '+') throw std::invalid_argument(digits);
-        return v;
+    auto number = [&](const std::string& digits) {  // decimal digits only (no sign, no blanks)
+        if (digits.empty() || !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            throw std::invalid_argument(digits);
+        return std::stoul(digits);
     };
+    if (!text.empty() && text.back() == ',') fail(kExitUsage, "node list '" + text + "': an empty item");
     while (std::getline(stream, item, ',')) {
         const auto dash = item.find('-');
         unsigned long first = 0, last = 0;
@@ -34,7 +34,8 @@ inline std::vector<std::uint32_t> parse_node_list(const std::string& text, std::
         } catch (const std::logic_error&) {
             fail(kExitUsage, "node list '" + text + "': '" + item + "' is not a node id or range");
         }
-        if (last < first || last >= node_count)
+        if (last < first) fail(kExitUsage, "node list '" + text + "': " + item + " is a reversed range");
+        if (last >= node_count)
             fail(kExitUsage, "node list '" + text + "': " + item + " is not within 0.." + std::to_string(node_count - 1));
         for (unsigned long v = first; v <= last; ++v) nodes.push_back(std::uint32_t(v));
     }

@@ -3,15 +3,17 @@
 
 #include <CLI/CLI.hpp>
 
+#include "spt/cli_checks.hpp"
+
 #include "spt/skeletonize_stage.hpp"
 
 namespace spt {
 
 inline void add_skeletonize_options(CLI::App& app, SkeletonizeParams& params) {
     app.add_option("--saliency", params.saliency, "Saliency threshold sigma (importance / radius)")
-        ->check(CLI::NonNegativeNumber)->capture_default_str();
+        ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--importance-floor", params.importance_floor, "Minimum collapsed boundary length (px)")
-        ->check(CLI::NonNegativeNumber)->capture_default_str();
+        ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--min-fragment", params.min_fragment,
                    "Drop skeleton fragments shorter than this fraction of sqrt(W*H)")
         ->check(CLI::Range(0.0, 1.0))->capture_default_str();

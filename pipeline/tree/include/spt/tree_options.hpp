@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "spt/cli_checks.hpp"
+
 #include "spt/image_io.hpp"
 #include "spt/tree_stage.hpp"
 
@@ -25,9 +27,9 @@ inline void add_tree_options(CLI::App& app, TreeCli& cli) {
                    "Nodes smaller than this fraction of the image area merge into their parent")
         ->check(CLI::Range(0.0, 1.0))->capture_default_str();
     app.add_option("--layers", cli.params.layers, "Keep L levels chosen from the cumulative histogram (0 = all)")
-        ->check(CLI::NonNegativeNumber)->capture_default_str();
+        ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--interval", cli.params.interval, "Just-distinguishable interval d of the layer selection")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(spt::kPositive)->capture_default_str();
     app.add_flag("--lossless", cli.params.lossless, "Keep the pixel-to-node map (exact rebuild from the tree)");
     app.add_flag("--gray", cli.read.to_gray, "Use only the luma of a colour image");
     app.add_option("--max-pixels", cli.read.max_pixels, "Refuse images with more pixels than this")->capture_default_str();

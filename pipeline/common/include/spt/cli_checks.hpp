@@ -1,0 +1,27 @@
+// Option value checks shared by the tools and the stage option headers.
+#pragma once
+
+#include <cstdlib>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace spt {
+
+// Number checks for options. CLI11's NonNegativeNumber and PositiveNumber print their upper bound,
+// the largest double, as a 300-digit number; these say plainly what is wanted.
+inline CLI::Validator number_at_least(double lowest, bool strictly, const char* name) {
+    return CLI::Validator(
+        [=](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str(), &end);
+            const bool ok = end != text.c_str() && *end == '\0' && (strictly ? v > lowest : v >= lowest);
+            return ok ? std::string() : "must be a number " + std::string(strictly ? "> " : ">= ") + std::to_string(int(lowest)) +
+                                            " (got " + text + ")";
+        },
+        name);
+}
+inline const CLI::Validator kNonNegative = number_at_least(0, false, "NONNEGATIVE");
+inline const CLI::Validator kPositive = number_at_least(0, true, "POSITIVE");
+
+}  // namespace spt
