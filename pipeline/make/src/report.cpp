@@ -36,7 +36,6 @@ std::string relative_to(const std::string& path, const fs::path& dir) {
     return fs::path(path).lexically_relative(dir).generic_string();
 }
 
-
 std::string human_bytes(double b) {
     char t[32];
     if (b < 1024) std::snprintf(t, sizeof t, "%.0f B", b);
