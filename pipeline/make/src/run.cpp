@@ -442,8 +442,9 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         for (const auto& f : s.extra_files) {
             inputs.push_back(file_hash(f));
             scripts.push_back(json_text(fs::path(f).filename().string()));
-            // A paste reads another container: its bytes are an input of the step too.
-            for (const auto& source : script_sources(f)) inputs.push_back(json_text(source) + " " + file_hash(source));
+            // A paste reads another container: its bytes are an input of the step too (the
+            // script's bytes, already in, name it; paths stay out of keys).
+            for (const auto& source : script_sources(f)) inputs.push_back(file_hash(source));
         }
         k["inputs"] = inputs;
         if (s.stage == Stage::Encode) k["name"] = json_text(fs::path(im.path).filename().string());
