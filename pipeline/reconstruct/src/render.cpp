@@ -332,28 +332,28 @@ std::uint32_t covering_node(const Channel& ch, int w, int h, int x, int y, Cover
     const bool use_boxes = boxes != nullptr && boxes->size() == n;
     const PixelRect clip{x, y, x + 1, y + 1};
     std::vector<SplinePoint> samples;
-    std::uint32_t best = 0;
-    for (std::uint32_t v = 1; v < n; ++v) {
-        if (!has_shape(ch, v)) continue;
-        if (painted_rule) {  // nodes in tree order: a later covering node is painted over `best`
-            if (has_removed && ch.removed[v] != 0) continue;
-        } else if (best != 0 && ch.tree.depth[v] < ch.tree.depth[best]) {
-            continue;
-        }
+    auto covers_pixel = [&](std::uint32_t v) {
+        if (!has_shape(ch, v)) return false;
         const PixelRect box = use_boxes ? (*boxes)[v] : node_bbox(ch.splines, v, w, h);
-        if (x < box.x0 || x >= box.x1 || y < box.y0 || y >= box.y1) continue;
+        if (x < box.x0 || x >= box.x1 || y < box.y0 || y >= box.y1) return false;
         samples.clear();
         sample_node(ch.splines, v, kDefaultSampleSpacing, clip, samples);
         for (const SplinePoint& s : samples) {
             double R, R2;
             if (!detail::disc_valid(s, R, R2)) continue;
             const double dy = static_cast<double>(y) - s.y;
-            if (detail::covers(static_cast<double>(x), s.x, dy * dy, R2)) {
-                best = v;
-                break;
-            }
+            if (detail::covers(static_cast<double>(x), s.x, dy * dy, R2)) return true;
         }
+        return false;
+    };
+    if (painted_rule) {  // nodes are painted in tree order: the last covering node is the painted one
+        for (std::uint32_t v = static_cast<std::uint32_t>(n); v-- > 1;)
+            if (!(has_removed && ch.removed[v] != 0) && covers_pixel(v)) return v;
+        return 0;
     }
+    std::uint32_t best = 0;
+    for (std::uint32_t v = 1; v < n; ++v)
+        if ((best == 0 || ch.tree.depth[v] >= ch.tree.depth[best]) && covers_pixel(v)) best = v;
     return best;
 }
 
