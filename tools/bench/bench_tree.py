@@ -13,8 +13,13 @@ with tempfile.TemporaryDirectory() as tmp:
     from skimage import io
     path = os.path.join(tmp, "camera2048.png")
     io.imsave(path, tiled, check_contrast=False)
+    # Under the malloc setting that the `splinetree` front command gives every stage (large
+    # arrays on transparent huge pages): `splinetree tree` runs the builder that way.
+    env = dict(os.environ)
+    if "glibc.malloc.hugetlb" not in env.get("GLIBC_TUNABLES", ""):
+        env["GLIBC_TUNABLES"] = ":".join(filter(None, [env.get("GLIBC_TUNABLES"), "glibc.malloc.hugetlb=1"]))
     ours = json.loads(subprocess.run([os.path.join(build, "bin", "tree_bench"), path, str(size), "5"],
-                                     check=True, capture_output=True, text=True).stdout)
+                                     check=True, capture_output=True, text=True, env=env).stdout)
 best = {}
 for conn in (1, 2):
     times = []

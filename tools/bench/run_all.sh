@@ -10,6 +10,9 @@ py=/usr/bin/python3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 camera=/usr/lib/python3/dist-packages/skimage/data/camera.png
+# The benchmark programs run under the malloc setting that the `splinetree` front command
+# gives every stage (large arrays on transparent huge pages).
+case ":${GLIBC_TUNABLES:-}:" in *:glibc.malloc.hugetlb=*) ;; *) export GLIBC_TUNABLES="${GLIBC_TUNABLES:+$GLIBC_TUNABLES:}glibc.malloc.hugetlb=1" ;; esac
 {
   echo "# Measured results"
   echo

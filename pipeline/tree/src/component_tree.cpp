@@ -427,17 +427,12 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
     // its children (a parent's key is strictly higher): ascending level for a max-tree.
     const std::uint32_t count = f.count;
     Buffer<std::uint32_t> rank(std::size_t(count) + 1, true);
-    Buffer<std::uint32_t> order(count, true);
     // After the ranking, start[v] is the end of the run of nodes with key max_value - v.
     std::vector<std::uint32_t> start(std::size_t(max_value) + 2, 0);
     {
         for (std::uint32_t i = 1; i <= count; ++i) ++start[std::size_t(max_value - f.key[i]) + 1];
         for (int v = 0; v <= max_value; ++v) start[v + 1] += start[v];
-        for (std::uint32_t i = 1; i <= count; ++i) {
-            const std::uint32_t r = start[max_value - f.key[i]]++;
-            rank[i] = r;
-            order[r] = i;
-        }
+        for (std::uint32_t i = 1; i <= count; ++i) rank[i] = start[max_value - f.key[i]]++;
     }
     f.key.release();
     // Drop the padding and renumber in one pass (every row moves towards the front).
@@ -452,44 +447,44 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
         pixel_node.resize(n);
     }
     NodeArrays& t = result.nodes;
-    // The gathers below read the nodes in random order: each loop prefetches kAhead nodes on.
-    constexpr std::uint32_t kAhead = 16;
-    reserve_huge(t.parent, count);
-    for (std::uint32_t r = 0; r < count; ++r) {
-        if (r + kAhead < count) __builtin_prefetch(&f.parent[order[r + kAhead]]);
-        t.parent.push_back(rank[f.parent[order[r]]]);
-    }
+    // The attributes move to their new places in creation order: sequential reads, and the
+    // writes form one sequential stream per level (ranks grow in creation order within a
+    // level), which the caches absorb, unlike a gather in new order, which reads at random.
+    auto sized = [count](auto& v) {
+        reserve_huge(v, count);
+        v.resize(count);
+    };
+    sized(t.parent);
+    for (std::uint32_t i = 1; i <= count; ++i) t.parent[rank[i]] = rank[f.parent[i]];
     f.parent.release();
-    rank.release();
     reserve_huge(t.level, count);
     for (int v = 0; v <= max_value; ++v)
         t.level.insert(t.level.end(), start[v] - t.level.size(),
                        std::uint16_t(kind == TreeKind::Max ? v : max_value - v));
     start = {};
-    reserve_huge(t.area, count);
-    reserve_huge(t.perimeter, count);
-    for (std::uint32_t r = 0; r < count; ++r) {
-        if (r + kAhead < count) __builtin_prefetch(&f.size[order[r + kAhead]]);
-        const Size z = f.size[order[r]];
-        t.area.push_back(z.area);
-        t.perimeter.push_back(z.perimeter);
+    sized(t.area);
+    sized(t.perimeter);
+    for (std::uint32_t i = 1; i <= count; ++i) {
+        const Size z = f.size[i];
+        t.area[rank[i]] = z.area;
+        t.perimeter[rank[i]] = z.perimeter;
     }
     f.size.release();
     // Padded coordinates: x0 - 1 is the first column, x1 (the last padded column) one past the last.
-    reserve_huge(t.x0, count);
-    reserve_huge(t.y0, count);
-    reserve_huge(t.x1, count);
-    reserve_huge(t.y1, count);
-    for (std::uint32_t r = 0; r < count; ++r) {
-        if (r + kAhead < count) __builtin_prefetch(&f.box[order[r + kAhead]]);
-        const Box z = f.box[order[r]];
-        t.x0.push_back(z.x0 - 1);
-        t.y0.push_back(z.y0 - 1);
-        t.x1.push_back(z.x1);
-        t.y1.push_back(z.y1);
+    sized(t.x0);
+    sized(t.y0);
+    sized(t.x1);
+    sized(t.y1);
+    for (std::uint32_t i = 1; i <= count; ++i) {
+        const Box z = f.box[i];
+        const std::uint32_t r = rank[i];
+        t.x0[r] = z.x0 - 1;
+        t.y0[r] = z.y0 - 1;
+        t.x1[r] = z.x1;
+        t.y1[r] = z.y1;
     }
     f.box.release();
-    order.release();
+    rank.release();
     reserve_huge(t.depth, count);
     t.depth.push_back(0);
     for (std::uint32_t i = 1; i < count; ++i) t.depth.push_back(t.depth[t.parent[i]] + 1);
