@@ -138,6 +138,29 @@ class Variants(Fixture):
         self.assertEqual(sha(os.path.join(d, "root-0001.png")), sha(os.path.join(d, "zero-0001.png")))
         self.assertEqual(sha(os.path.join(d, "root-0002.png")), sha(os.path.join(d, "zero-0001.png")))
 
+    def test_colour_channels_move_together(self):
+        # A red disc: Y and Cr each hold the same disc. Their control points coincide, so they
+        # must move alike (no grey or dark red fringe where one channel moved and not the other).
+        d = self.outdir("colour")
+        yy, xx = np.mgrid[0:100, 0:100]
+        img = np.zeros((100, 100, 3), np.uint8)
+        img[(xx - 50) ** 2 + (yy - 50) ** 2 <= 400] = (255, 0, 0)
+        src = os.path.join(d, "disc.png")
+        Image.fromarray(img).save(src)
+        spt = os.path.join(d, "disc.spt")
+        run(tool("encode"), src, "-o", spt, "-q")
+        for extra in ([], ["--coherence", "30", "--centre", "selection"]):
+            out = os.path.join(d, "v" + str(len(extra)))
+            run(tool("augment"), spt, "-o", out, "--count", 1, "--seed", 3, "--displacement", "-10,10",
+                "--sigma-factor", "0.3", "--radius-scale", "1,1", "--rotation", "0,0", "--scale", "1,1", "-q", *extra)
+            r, g, b = np.asarray(Image.open(out + "-0001.png").convert("RGB")).astype(float).transpose(2, 0, 1)
+            # Back to Y and Cr (JPEG formulas): the disc is Y 76 and Cr 255 on 0 and 128. (Cb holds
+            # the complement, a ring around a hole, whose splines differ: it need not follow.)
+            in_y = 0.299 * r + 0.587 * g + 0.114 * b > 38
+            in_cr = 128 + 0.5 * r - 0.4187 * g - 0.0813 * b > 192
+            self.assertGreater(int(in_y.sum()), 900, extra)
+            self.assertEqual(int((in_y != in_cr).sum()), 0, f"{extra}: pixels where Y and Cr disagree")
+
 
 class BadInput(Fixture):
     def check_fails(self, args, code, names, out):
@@ -176,8 +199,18 @@ class BadInput(Fixture):
 
     def test_bad_options(self):
         out = self.outdir("opts")
-        for args in (["--scale", "2,1"], ["--rotation", "x"], ["--sigma-factor", "-1"], ["--count", "0"]):
+        for args in (["--scale", "2,1"], ["--rotation", "x"], ["--sigma-factor", "-1"], ["--count", "0"],
+                     ["--seed", "-1"], ["--seed", "18446744073709551616"], ["--seed", "1e3"],
+                     ["--coherence", "1e-19"], ["--channel", "7"]):
             self.check_fails([self.spt[0], *args], 64, [], out)
+        # Huge counts and node ranges are refused at once, before any memory goes to them.
+        self.check_fails([self.spt[0], "--count", "100000000000"], 64, [], out)
+        self.check_fails([self.spt[0], "--nodes", "0-4294967295"], 64, [self.spt[0], "4294967295"], out)
+        # The largest seed is accepted, and a channel may be named by its index.
+        run(tool("augment"), self.spt[0], "-o", os.path.join(out, "s"), "--count", 1, "--seed", "18446744073709551615",
+            "--channel", "0", "-q")
+        self.assertEqual(os.listdir(out), ["s-0001.png"])
+        os.remove(os.path.join(out, "s-0001.png"))
         # several inputs need {stem}
         p = run(tool("augment"), *self.spt[:2], "-o", os.path.join(out, "x"), "--count", 1, check=False)
         self.assertEqual(p.returncode, 64)

@@ -128,6 +128,44 @@ class Figure2(Workdir):
         self.assertEqual(os.listdir(self.dir).count("linked.svg"), 1)
         self.assertFalse([f for f in os.listdir(self.dir) if f.startswith(".")], "temporary file left behind")
 
+    def test_svg_colours_are_the_png_colours(self):
+        # docs/icicle.md: the SVG's base colour under its two cushion gradients is the PNG's
+        # colour, b(u) b(v) times the base colour at full value.
+        tool("icicle", self.spt, "-o", self.path("c.svg"), "-q")
+        tool("icicle", self.spt, "-o", self.path("c.png"), "-q")
+        png = io.imread(self.path("c.png")).astype(float)
+        root = ET.parse(self.path("c.svg")).getroot()
+
+        def b(t):
+            s = 1 - t
+            return 0.9 * s ** 3 + 2.7 * s * s * t + 2.7 * s * t * t + 0.45 * t ** 3
+
+        checked = 0
+        for g in root.iter(SVG + "g"):
+            if g.get("class") != "node":
+                continue
+            rect = g.find(SVG + "rect")
+            x0, y0, w, h = (int(rect.get(k)) for k in ("x", "y", "width", "height"))
+            fill = np.array([int(rect.get("fill")[k:k + 2], 16) for k in (1, 3, 5)], float)
+            self.assertEqual(fill.max(), 255, "the base colour is at full value")
+            for i, j in ((w // 2, h // 2), (w // 4, h // 4), (3 * w // 4, 3 * h // 4)):
+                shade = b((i + 0.5) / w) * b((j + 0.5) / h)
+                # the plot is drawn 64 px right (the axis) and 8 px down (the margin)
+                np.testing.assert_allclose(png[8 + y0 + j, 64 + x0 + i], fill * shade, atol=1.5)
+                checked += 1
+        self.assertEqual(checked, 21)
+
+    def test_root_selection_is_the_whole_image(self):
+        # With splines (no pixel map) as with the pixel map, the root's shape is the whole image.
+        packed = self.path("fig2_packed.spt")
+        tool("encode", FIGURE2, "-o", packed, "-q")
+        for spt in (self.spt, packed):
+            out = self.path("root.png")
+            tool("icicle", spt, "-o", out, "--select", "0", "--with-image", "-q")
+            zoom = (600 - 16) // 80
+            shown = io.imread(out)[8:8 + 80 * zoom:zoom, 8:8 + 120 * zoom:zoom]
+            self.assertTrue(((shown[..., 0] == 255) & (shown[..., 1] == 0)).all(), spt)
+
     def test_zoom(self):
         out = self.path("zoom.svg")
         tool("icicle", self.spt, "-o", out, "--zoom", "2", "-q")
@@ -315,6 +353,8 @@ class BadInput(Workdir):
         self.expect("locate", [spt, 120, 0], 64, "fig2.spt")
         self.expect("locate", [spt, 1, 1, 2], 64, "fig2.spt")
         self.expect("locate", [self.path("junk.spt"), 1, 1], 65, "junk.spt")
+        self.expect("locate", [spt, 30, 50, "--source", "splines"], 65, "has no splines (--source tree")
+        self.expect("icicle", [spt, "-o", png, "--zoom", "99999999999999999999"], 64, "99999999999999999999")
         self.assertEqual(sorted(os.listdir(self.dir)), ["cut.spt", "fig2.spt", "junk.spt"])
 
 
@@ -345,6 +385,7 @@ class RemovedAfterEdit(Workdir):
         self.assertEqual([n["node"] for n in chain], [0])
         chain = json.loads(tool("locate", spt, 88, 40, "--json").stdout)["chain"]
         self.assertEqual([n["node"] for n in chain], [6, 4, 2, 0])
+        self.assertEqual([n["removed"] for n in chain], [False] * 4, "the key is there without edits too")
 
 
 class Determinism(Workdir):

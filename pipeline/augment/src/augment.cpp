@@ -36,8 +36,10 @@ void validate(const PerturbParams& p) {
     check_range(p.scale, "scale");
     if (!std::isfinite(p.sigma_factor) || p.sigma_factor < 0)
         fail(kExitUsage, "sigma factor " + std::to_string(p.sigma_factor) + " is not a finite number >= 0");
-    if (!std::isfinite(p.coherence_px) || p.coherence_px < 0)
-        fail(kExitUsage, "coherence " + std::to_string(p.coherence_px) + " is not a finite length >= 0");
+    // Below a hundredth of a pixel the field's cells would be too small to index (the grid
+    // clamps, and the field turns rigid); such lengths mean nothing for pixel images anyway.
+    if (!std::isfinite(p.coherence_px) || (p.coherence_px != 0 && !(p.coherence_px >= kMinCoherencePx)))
+        fail(kExitUsage, "coherence " + std::to_string(p.coherence_px) + " is neither 0 nor a length >= 0.01 px");
 }
 
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -126,8 +128,7 @@ std::uint64_t variant_seed(std::uint64_t seed, std::uint64_t name_hash, std::uin
 }
 
 void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::uint8_t> selected,
-                     const PerturbParams& params, std::uint64_t seed, int image_w, int image_h,
-                     std::uint64_t channel_key) {
+                     const PerturbParams& params, std::uint64_t seed, int image_w, int image_h) {
     validate(params);
     const std::size_t splines = s.degree.size();
     const std::size_t cps = s.x.size();
@@ -163,7 +164,7 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
 
     // Coherent mode: the corner values of the five fields over the selected control points.
     const bool coherent = params.coherence_px > 0;
-    const std::uint64_t field_key = mix_key(mix_key(seed, channel_key), 0xf1e1dull);
+    const std::uint64_t field_key = mix_key(mix_key(seed, 0), 0xf1e1dull);  // (the 0 keeps earlier versions' draws)
     FieldCache fields[6];
     if (coherent) {
         double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
@@ -204,7 +205,7 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
             ncx = sx / double(e - b);
             ncy = sy / double(e - b);
         }
-        const std::uint64_t node_key = mix_key(mix_key(seed, channel_key), n);
+        const std::uint64_t node_key = mix_key(mix_key(seed, 0), n);
         for (std::size_t i = b; i < e; ++i) {
             const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
             const double x0 = s.x[i], y0 = s.y[i];
@@ -252,7 +253,7 @@ void perturb_document(Document& doc, const PerturbParams& params, std::uint64_t 
                 selected[id] = 1;
             }
         }
-        perturb_splines(ch.splines, n, selected, params, seed, int(doc.width), int(doc.height), c);
+        perturb_splines(ch.splines, n, selected, params, seed, int(doc.width), int(doc.height));
     }
     if (!found) fail(kExitUsage, "no channel '" + only_channel + "'");
 }

@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "spt/augment.hpp"
+#include "spt/channel_option.hpp"
 #include "spt/cli.hpp"
+#include "spt/cli_checks.hpp"
 #include "spt/container.hpp"
 #include "spt/image_io.hpp"
 #include "spt/node_list.hpp"
@@ -18,6 +20,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+
+// Images one run may write (inputs x count): every name is made up front.
+constexpr std::size_t kMaxImages = 10'000'000;
 
 // "MIN,MAX" -> range.
 spt::PerturbRange parse_range(const std::string& text, const std::string& option) {
@@ -67,11 +72,14 @@ int main(int argc, char** argv) {
                            "Output prefix: writes PREFIX-0001.png ... PREFIX-N.png; with several inputs it must "
                            "contain {stem} (the input's file name without extension), e.g. out/{stem}")
                 ->required();
-            app.add_option("-n,--count", count, "Variants per input")->required()->check(spt::kPositive);
+            app.add_option("-n,--count", count, "Variants per input (at most 10^7 images per run)")
+                ->required()
+                ->check(CLI::Range(std::size_t(1), kMaxImages));
             app.add_option("--seed", seed, "Seed: the same seed gives the same images, byte for byte, for any -j")
+                ->check(spt::kUnsigned64)
                 ->capture_default_str();
             app.add_option("--nodes", nodes_text, "Nodes to perturb, e.g. 1,5,10-20 (default: every node but the root)");
-            app.add_option("--channel", channel, "Perturb only this channel (default: all)");
+            app.add_option("--channel", channel, "Perturb only this channel, by name or index (default: all)");
             app.add_option("--displacement", displacement, "Displacement range MIN,MAX in px (per CP, x and y)")
                 ->capture_default_str();
             app.add_option("--radius-scale", radius_scale, "Radius scale range MIN,MAX")->capture_default_str();
@@ -107,30 +115,44 @@ int main(int argc, char** argv) {
                             : centre == "image"   ? spt::PerturbCentre::Image
                                                   : spt::PerturbCentre::Node;
             spt::validate(params);
-            const std::vector<std::uint32_t> nodes = nodes_text.empty() ? std::vector<std::uint32_t>{}
-                                                                         : spt::parse_node_list(nodes_text);
             const bool templated = prefix.find("{stem}") != std::string::npos;
             if (inputs.size() > 1 && !templated)
                 spt::fail(spt::kExitUsage, "-o '" + prefix + "': with several inputs the prefix must contain {stem}");
 
+            if (inputs.size() > kMaxImages / count)
+                spt::fail(spt::kExitUsage, std::to_string(inputs.size()) + " inputs x --count " + std::to_string(count) +
+                                               " images is more than 10^7 in one run");
             // Read and check every input first: a bad input fails before any image is written.
             std::vector<spt::Document> docs(inputs.size());
+            std::vector<std::string> channels(inputs.size());  // --channel as a name, per input
             std::vector<std::string> stems(inputs.size());
             std::vector<std::uint64_t> name_hash(inputs.size());
             for (std::size_t i = 0; i < inputs.size(); ++i) {
                 if (inputs[i] == "-") spt::fail(spt::kExitUsage, "inputs must be files, not '-'");
                 docs[i] = spt::read_container(inputs[i]);
                 if (docs[i].channels.empty()) spt::fail(spt::kExitData, inputs[i] + ": container has no channels");
+                if (!channel.empty()) channels[i] = spt::pick_channel(docs[i], channel, inputs[i]).name;
                 for (const auto& c : docs[i].channels)
                     if (!c.has_splines)
                         spt::fail(spt::kExitData, inputs[i] + ": channel " + c.name +
                                                       " has no splines: run `splinetree encode` (or fit-splines) first");
+            }
+            // Ids are checked against each perturbed channel below; the largest tree bounds the
+            // list first, so that a huge range fails at once instead of being spelled out.
+            std::size_t most_nodes = 0;
+            for (const auto& doc : docs)
+                for (const auto& c : doc.channels) most_nodes = std::max(most_nodes, c.tree.size());
+            const std::vector<std::uint32_t> nodes =
+                nodes_text.empty() ? std::vector<std::uint32_t>{}
+                                   : spt::naming_file(inputs.size() == 1 ? inputs[0] : "--nodes",
+                                                      [&] { return spt::parse_node_list(nodes_text, most_nodes); });
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
                 try {  // selection and channel checks on a throwaway copy of the splines
                     spt::Document probe;
                     probe.width = docs[i].width;
                     probe.height = docs[i].height;
                     probe.channels = docs[i].channels;
-                    spt::perturb_document(probe, params, 0, nodes, channel);
+                    spt::perturb_document(probe, params, 0, nodes, channels[i]);
                 } catch (const spt::Error& e) {
                     spt::fail(e.exit_code, inputs[i] + ": " + e.what());
                 }
@@ -176,7 +198,7 @@ int main(int argc, char** argv) {
                             doc.channels[c].splines.r = docs[i].channels[c].splines.r;
                         }
                     }
-                    spt::perturb_document(doc, params, spt::variant_seed(seed, name_hash[i], k + 1), nodes, channel);
+                    spt::perturb_document(doc, params, spt::variant_seed(seed, name_hash[i], k + 1), nodes, channels[i]);
                     spt::RenderOptions options;
                     options.threads = render_threads;
                     spt::write_document_image(outputs[item], doc, spt::render_document(doc, options));

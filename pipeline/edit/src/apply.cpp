@@ -449,8 +449,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     params.clamp = q.clamp;
                     params.centre = PerturbCentre(q.centre);
                     params.coherence_px = q.coherence_px;
-                    // channel_key 0: coincident control points of every channel move alike.
-                    perturb_splines(ch.splines, t.size(), nodes, params, q.seed, int(doc.width), int(doc.height), 0);
+                    perturb_splines(ch.splines, t.size(), nodes, params, q.seed, int(doc.width), int(doc.height));
                     for (std::uint32_t n = 0; n < t.size(); ++n)
                         if (nodes[n]) report.points_touched += ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n + 1]] -
                                                                ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n]];

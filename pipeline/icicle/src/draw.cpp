@@ -26,6 +26,19 @@ std::string hex(Rgb c) {
     return buf;
 }
 
+// A base colour at full value (HSV V = 1): what the cushion's shading multiplies, in the PNG
+// and the SVG alike.
+struct UnitRgb {
+    double r, g, b;
+};
+UnitRgb at_full_value(Rgb c) {
+    const double mx = std::max({1, int(c.r), int(c.g), int(c.b)});
+    return {c.r / mx, c.g / mx, c.b / mx};
+}
+Rgb to_rgb(UnitRgb c) {
+    return {std::uint8_t(255.0 * c.r + 0.5), std::uint8_t(255.0 * c.g + 0.5), std::uint8_t(255.0 * c.b + 0.5)};
+}
+
 std::string xml_escape(const std::string& s) {
     std::string out;
     for (char c : s) {
@@ -174,9 +187,7 @@ std::vector<std::uint8_t> rasterize_icicle(const IcicleScene& s, const Channel& 
         for (int i = 0; i < w; ++i) bu[std::size_t(i)] = cushion_profile((i + 0.5) / w);
         for (int j = 0; j < h; ++j) bv[std::size_t(j)] = cushion_profile((j + 0.5) / h);
         // HSV with V replaced by the cushion: the colour at V = 1 times the profile.
-        const Rgb base = s.item_color[k];
-        const double mx = std::max({1, int(base.r), int(base.g), int(base.b)});
-        const double r1 = base.r / mx, g1 = base.g / mx, b1 = base.b / mx;
+        const auto [r1, g1, b1] = at_full_value(s.item_color[k]);
         const bool removed = s.item_removed[k] != 0;
         // Clipped to the plot and the picture: a malformed tree (children larger than their
         // parent) lays items out past the panel.
@@ -301,7 +312,7 @@ std::string icicle_svg_body(const IcicleScene& s, const Channel& c) {
             title += "\nalso here (no pixel of their own): " + ids + " and their descendants";
         }
         if (s.item_removed[k]) out += " opacity=\"" + fmt(kRemovedAlpha) + "\"";
-        out += "><title>" + xml_escape(title) + "</title><rect " + geom + " fill=\"" + hex(s.item_color[k]) + "\"/><rect " +
+        out += "><title>" + xml_escape(title) + "</title><rect " + geom + " fill=\"" + hex(to_rgb(at_full_value(s.item_color[k]))) + "\"/><rect " +
                geom + " fill=\"url(#cushion-u)\"/><rect " + geom + " fill=\"url(#cushion-v)\"/></g>\n";
     }
     for (std::uint32_t v : s.selected) {

@@ -76,7 +76,7 @@ std::vector<std::uint16_t> widen(const std::vector<std::uint8_t>& v) { return {v
 
 int main(int argc, char** argv) {
     std::string input, output, color_by = "area", select, channel_name;
-    long zoom = 0;
+    std::uint64_t zoom = 0;
     int width = 1024, height = 600;
     double merge_below = 1.0;
     bool with_image = false;
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
                                        "control-points"}))
                 ->capture_default_str();
             app.add_option("--select", select, "Outline these nodes in red, e.g. 3,7,10-12 (and highlight them in the image)");
-            app.add_option("--zoom", zoom, "Plot only the subtree of this node")->check(spt::kNonNegative);
+            app.add_option("--zoom", zoom, "Plot only the subtree of this node")->check(spt::kUnsigned64);
             app.add_option("--channel", channel_name, "Channel by name (Y, Cb, Cr, A, gray) or index (default: first)");
             app.add_option("--width", width, "Width of the icicle panel in pixels")->capture_default_str();
             app.add_option("--height", height, "Height of the icicle panel in pixels")->capture_default_str();

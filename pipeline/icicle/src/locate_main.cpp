@@ -16,8 +16,8 @@ int main(int argc, char** argv) {
         argc, argv, "locate",
         "Print the chain of tree nodes containing pixel (X, Y), deepest first, with level and area.\n"
         "Rule: from the pixel map when the container has one (tree output, --lossless); otherwise from the\n"
-        "splines: the node the renderer paints at the pixel (highest level for a max-tree, lowest for a\n"
-        "min-tree, among the non-removed nodes whose shape covers it; ties to the higher id), then its ancestors.",
+        "splines: the node the renderer paints at the pixel (of the non-removed nodes whose shape covers it,\n"
+        "the one painted last: the highest id, as nodes are painted in tree order), then its ancestors.",
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("input", input, "Container ('-' = stdin)")->required();
             app.add_option("pixel", coords, "X Y: column (0 = left) and row (0 = top); more X Y pairs may follow")
@@ -36,7 +36,9 @@ int main(int argc, char** argv) {
                 spt::fail(spt::kExitData, input + ": channel " + c.name +
                                               " has no pixel map (a lossless container: tree output, or encode/pack --lossless)");
             if (source == "splines" && !c.has_splines)
-                spt::fail(spt::kExitData, input + ": channel " + c.name + " has neither a pixel map nor splines");
+                spt::fail(spt::kExitData, input + ": channel " + c.name +
+                                              (has_map ? " has no splines (--source tree uses its pixel map)"
+                                                       : " has neither a pixel map nor splines"));
             if (coords.size() % 2 != 0) spt::fail(spt::kExitUsage, input + ": pixel coordinates come in X Y pairs (see --help)");
             for (std::size_t k = 0; k < coords.size(); k += 2)
                 if (std::uint64_t(coords[k]) >= doc.width || std::uint64_t(coords[k + 1]) >= doc.height)
@@ -70,7 +72,7 @@ int main(int argc, char** argv) {
                     for (auto v : chain) {
                         nlohmann::json n{{"node", v}, {"level", t.level[v]}, {"area", t.area[v]}};
                         if (t.depth.size() == t.size()) n["depth"] = t.depth[v];
-                        if (removed) n["removed"] = c.removed[v] != 0;
+                        n["removed"] = removed && c.removed[v] != 0;
                         nodes.push_back(n);
                     }
                     out["chain"] = nodes;

@@ -46,6 +46,10 @@ void highlight_nodes(const Splines& splines, std::span<const std::uint32_t> node
     std::vector<SplinePoint> samples;
     std::vector<double> diff;
     for (std::uint32_t n : nodes) {
+        if (n == 0) {  // the root's shape is the whole image (as for reconstruct --mask 0)
+            std::fill(mask.begin(), mask.end(), std::uint8_t{1});
+            continue;
+        }
         samples.clear();
         sample_node(splines, n, max_spacing_px, samples);
         detail::raster_runs(samples, PixelRect{0, 0, w, h}, diff, [&](int y, int xb, int xe) {

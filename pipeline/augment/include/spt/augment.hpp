@@ -61,8 +61,10 @@ struct PerturbParams {
     double coherence_px = 0.0;  // 0 = independent draws per control point (the paper)
 };
 
-// Throws spt::Error(kExitUsage) when a range has min > max, a value is not finite or
-// sigma_factor < 0.
+inline constexpr double kMinCoherencePx = 0.01;  // the shortest correlation length other than 0
+
+// Throws spt::Error(kExitUsage) when a range has min > max, a value is not finite,
+// sigma_factor < 0, or coherence_px is neither 0 nor >= kMinCoherencePx.
 void validate(const PerturbParams& params);
 
 // ---- Counter-based randomness (exposed for tests) ----
@@ -83,12 +85,11 @@ std::uint64_t fnv1a64(const void* data, std::size_t size);
 
 // Perturbs the control points of the nodes with selected[n] != 0 (selected.size() = node
 // count; an empty span = every node but the root). image_w/h give the centre for
-// PerturbCentre::Image. `channel_key` separates channels (use 0 to make coincident control
-// points of different channels move together). Throws spt::Error(kExitData) on malformed
-// offsets.
+// PerturbCentre::Image. The draws depend on the seed, the node id and the control point's
+// position, not on the channel: coincident control points of the channels of a colour image
+// move alike, so colours stay aligned. Throws spt::Error(kExitData) on malformed offsets.
 void perturb_splines(Splines& splines, std::size_t node_count, std::span<const std::uint8_t> selected,
-                     const PerturbParams& params, std::uint64_t seed, int image_w, int image_h,
-                     std::uint64_t channel_key = 0);
+                     const PerturbParams& params, std::uint64_t seed, int image_w, int image_h);
 
 // Every channel with splines (or only the channel named `only_channel` when non-empty);
 // `nodes` (ids) selects the same ids in each perturbed channel, empty = all but the root.

@@ -1,6 +1,7 @@
 // Option value checks shared by the tools and the stage option headers.
 #pragma once
 
+#include <cerrno>
 #include <cstdlib>
 #include <string>
 
@@ -23,5 +24,16 @@ inline CLI::Validator number_at_least(double lowest, bool strictly, const char* 
 }
 inline const CLI::Validator kNonNegative = number_at_least(0, false, "NONNEGATIVE");
 inline const CLI::Validator kPositive = number_at_least(0, true, "POSITIVE");
+
+// Decimal digits that fit 64 unsigned bits (CLI11 would clamp 2^64 and wrap -1 to 2^64 - 1).
+inline const CLI::Validator kUnsigned64(
+    [](std::string& text) -> std::string {
+        const bool digits = !text.empty() && text.size() <= 20 &&
+                            text.find_first_not_of("0123456789") == std::string::npos;
+        errno = 0;
+        if (digits) std::strtoull(text.c_str(), nullptr, 10);
+        return digits && errno == 0 ? std::string() : "must be a whole number from 0 to 18446744073709551615 (got " + text + ")";
+    },
+    "UINT64");
 
 }  // namespace spt
