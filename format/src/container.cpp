@@ -536,6 +536,7 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
     doc.lossless = json_get<bool>(j, "lossless", r);
     doc.quant_step = json_get<double>(j, "quant_step", r);
     const auto m = j.find("meta");
+    if (m != j.end() && !m->is_object()) r.bad("\"meta\" is not an object");
     doc.meta = m == j.end() ? nlohmann::json::object() : *m;
     const auto chs = j.find("channels");
     if (chs == j.end() || !chs->is_array()) r.bad("\"channels\" is missing or not an array");
@@ -574,7 +575,8 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
         }
         if (c.info.flags & ~kKnownFlags) r.bad("unknown chunk flags 0x" + std::to_string(c.info.flags));
         if (type == "END ") {
-            if (c.info.stored_length != 0) r.bad("END chunk is not empty");
+            if (c.info.stored_length != 0 || c.info.raw_length != 0) r.bad("END chunk is not empty");
+            if (c.info.flags != 0) r.bad("END chunk has flags");
             return;
         }
         const std::vector<std::uint8_t> payload = chunk_payload(c, ctx);
@@ -684,6 +686,8 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
                 } catch (const Error& e) {
                     r.bad(e.what());
                 }
+                if (!std::all_of(q.begin(), q.end(), [](std::int32_t v) { return v >= -kCpMaxAbs && v <= kCpMaxAbs; }))
+                    r.bad("a packed control-point value is beyond +-(2^23 - 1)");
                 s.x.resize(cps);
                 s.y.resize(cps);
                 s.r.resize(cps);
@@ -705,7 +709,11 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
 
 // ---------------------------------------------------------------- files
 
-std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+namespace {
+
+// The whole file or stdin; `container`: stop as soon as the first bytes are not a container's
+// signature, so that an endless stream (`yes |`, /dev/zero) fails at once instead of filling memory.
+std::vector<std::uint8_t> read_all(const std::string& path, bool container) {
     const bool is_stdin = path == "-";
     const std::string shown = is_stdin ? "<stdin>" : path;
     int fd = 0;
@@ -729,11 +737,22 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
             fail(kExitIo, shown + ": read error: " + std::strerror(err));
         }
         if (n == 0) break;
+        const bool had_signature = data.size() >= sizeof kSignature;
         data.insert(data.end(), buf, buf + n);
+        if (container && !had_signature && data.size() >= sizeof kSignature &&
+            std::memcmp(data.data(), kSignature, sizeof kSignature) != 0) {
+            if (!is_stdin) ::close(fd);
+            fail(kExitData, shown + ": header: bad signature (not a .spt file, or damaged in transfer)");
+        }
     }
     if (!is_stdin) ::close(fd);
     return data;
 }
+
+}  // namespace
+
+std::vector<std::uint8_t> read_file_bytes(const std::string& path) { return read_all(path, false); }
+std::vector<std::uint8_t> read_container_bytes(const std::string& path) { return read_all(path, true); }
 
 
 void snap_control_points(Document& doc) {
@@ -788,7 +807,7 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
 }
 
 Document read_container(const std::string& path) {
-    return deserialize(read_file_bytes(path), path == "-" ? "<stdin>" : path);
+    return deserialize(read_container_bytes(path), path == "-" ? "<stdin>" : path);
 }
 
 void write_container(const Document& doc, const std::string& path, int threads) {

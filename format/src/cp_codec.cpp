@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <future>
 #include <limits>
 #include <memory>
@@ -177,6 +178,17 @@ std::vector<std::uint8_t> encode_cp_draco_quantized(std::span<const std::int32_t
 
 std::vector<std::int32_t> decode_cp_draco(std::span<const std::uint8_t> bytes, std::size_t count) {
     if (bytes.empty()) bad("draco: empty stream");
+    // The header before Draco sees it: Draco allocates for the point count it reads, so a forged
+    // count would cost gigabytes before the count check below. Ours are version-2 sequential
+    // point clouds without metadata: "DRACO", major, minor, type 0, method 0, flags (u16) 0,
+    // then the point count (i32).
+    if (bytes.size() < 15 || std::memcmp(bytes.data(), "DRACO", 5) != 0) bad("draco: not a Draco stream");
+    if (bytes[5] != 2 || bytes[7] != 0 || bytes[8] != 0 || bytes[9] != 0 || bytes[10] != 0)
+        bad("draco: not a version-2 sequential point cloud without metadata");
+    const std::uint32_t points = std::uint32_t(bytes[11]) | std::uint32_t(bytes[12]) << 8 |
+                                 std::uint32_t(bytes[13]) << 16 | std::uint32_t(bytes[14]) << 24;
+    if (points != count) bad("draco: point count does not match");
+    if (count > kDracoMaxPointsPerByte * bytes.size()) bad("draco: more points than a stream of this size may hold");
     draco::DecoderBuffer buffer;
     buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     draco::Decoder decoder;
@@ -217,7 +229,8 @@ CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads) {
                             [xyr] { return encode_cp_draco_int(xyr); });
     CpEncoded best{CpCoder::DeltaZstd, encode_cp_delta_zstd(xyr)};
     std::vector<std::uint8_t> d = draco.get();
-    if (!d.empty() && d.size() < best.bytes.size()) best = {CpCoder::DracoInt, std::move(d)};
+    if (!d.empty() && d.size() < best.bytes.size() && xyr.size() / 3 <= kDracoMaxPointsPerByte * d.size())
+        best = {CpCoder::DracoInt, std::move(d)};
     return best;
 }
 

@@ -24,6 +24,7 @@ inline bool zstd_size_possible(std::size_t stored, std::uint64_t size) {
 inline bool zstd_decompress_exact(std::span<const std::uint8_t> src, std::size_t size, std::vector<std::uint8_t>& out) {
     out.clear();
     if (!zstd_size_possible(src.size(), size)) return false;
+    if (ZSTD_findFrameCompressedSize(src.data(), src.size()) != src.size()) return false;  // one frame, nothing after it
     const std::size_t reserve_at_once = 32 * src.size() + (std::size_t(1) << 20);
     if (size <= reserve_at_once) {
         out.resize(size);

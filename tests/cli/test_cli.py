@@ -209,7 +209,7 @@ class ReconstructOptions(Workdir):
 
     def test_bad_values_are_refused_in_one_line(self):
         g = self.path("g.spt")
-        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--mask", "-5"], 64, "--mask: must be a number >= 0 (got -5)")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--mask", "-5"], 64, "--mask: must be a finite number >= 0 (got -5)")
         self.refused(["reconstruct", g, "-o", self.path("x.png"), "--source", "tree", "--nodes", "5"], 64, "not with --source tree")
         self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", "1,"], 64, "g.spt: node list '1,': an empty item")
         self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", " 5"], 64, "is not a node id")
@@ -222,6 +222,126 @@ class ReconstructOptions(Workdir):
     def test_the_roots_mask_is_the_whole_image(self):
         st("reconstruct", self.path("g.spt"), "--mask", "0", "-o", self.path("root.png"))
         self.assertEqual(io.imread(self.path("root.png")).min(), 255)
+
+
+class StageOptionsAndImages(Workdir):
+    """Found by reviews of the tree stage, image reading and the stage options (2026-12-13)."""
+
+    def refused(self, args, code, needle, out=None):
+        r = st(*args, check=False)
+        message = r.stderr.decode()
+        self.assertEqual(r.returncode, code, message)
+        self.assertEqual(message.count("\n"), 1, message)
+        self.assertIn(needle, message)
+        if out is not None:
+            self.assertFalse(os.path.exists(out), "output left behind")
+
+    def test_options_must_be_finite_and_in_range(self):
+        src = self.path("g.png")
+        io.imsave(src, data.camera()[::16, ::16], check_contrast=False)
+        st("tree", src, "-o", self.path("t.spt"), "-q")
+        st("skeletonize", self.path("t.spt"), "-o", self.path("s.spt"), "-q")
+        out = self.path("o.spt")
+        for stage, inp, option, value in (("tree", src, "--min-area", "nan"), ("tree", src, "--max-pixels", "-1"),
+                                          ("tree", src, "--interval", "1e999"),
+                                          ("skeletonize", "t.spt", "--fill-holes", "nan"),
+                                          ("skeletonize", "t.spt", "--min-fragment", "nan"),
+                                          ("skeletonize", "t.spt", "--saliency", "inf"),
+                                          ("fit-splines", "s.spt", "--spill-allowance", "nan"),
+                                          ("fit-splines", "s.spt", "--tolerance", "0"),
+                                          ("fit-splines", "s.spt", "--tolerance-diagonal", "1e999")):
+            self.refused([stage, self.path(inp) if stage != "tree" else inp, "-o", out, option, value], 64, option, out)
+
+    def test_pack_lossless_needs_a_pixel_map_and_repacking_changes_nothing(self):
+        src = self.path("g.png")
+        io.imsave(src, data.camera()[::8, ::8], check_contrast=False)
+        st("encode", src, "-o", self.path("p.spt"), "-q")
+        self.refused(["pack", self.path("p.spt"), "--lossless", "-o", self.path("x.spt")], 65, "no pixel map to keep",
+                     self.path("x.spt"))
+        # A step that is not a power of two: packing a packed file again keeps every radius.
+        st("tree", src, "-o", self.path("t.spt"), "-q")
+        st("skeletonize", self.path("t.spt"), "-o", self.path("s.spt"), "-q")
+        st("fit-splines", self.path("s.spt"), "-o", self.path("f.spt"), "-q")
+        st("pack", self.path("f.spt"), "--quant-step", "0.3", "-o", self.path("q1.spt"))
+        st("pack", self.path("q1.spt"), "--quant-step", "0.3", "-o", self.path("q2.spt"))
+        with open(self.path("q1.spt"), "rb") as a, open(self.path("q2.spt"), "rb") as b:
+            self.assertEqual(a.read(), b.read())
+
+    def test_too_fine_a_quantization_step_is_a_usage_error_naming_the_file(self):
+        wide = self.path("wide.png")
+        io.imsave(wide, np.tile(data.camera()[200:216], (1, 2))[:, :1000], check_contrast=False)
+        self.refused(["encode", wide, "-o", self.path("w.spt"), "--quant-step", "0.0001"], 64,
+                     "wide.png: --quant-step 0.000100 is too fine", self.path("w.spt"))
+
+    def test_float_alpha_and_premultiplied_inputs(self):
+        oiiotool = "/usr/bin/oiiotool"
+        if not os.path.exists(oiiotool):
+            self.skipTest("oiiotool not installed")
+        # Colour above 1 does not stretch alpha: opaque stays opaque.
+        hdr = self.path("hdr.exr")
+        subprocess.run([oiiotool, "--pattern", "fill:color=4,0.5,0.25,1", "2x2", "4", "-d", "float", "-o", hdr], check=True)
+        st("tree", hdr, "--lossless", "-o", self.path("h.spt"), "-q")
+        st("reconstruct", self.path("h.spt"), "--source", "tree", "-o", self.path("h.png"))
+        h = io.imread(self.path("h.png"))  # (read back as 8 bits by PIL)
+        self.assertTrue((h[..., 3] == np.iinfo(h.dtype).max).all())
+        # OpenEXR stores premultiplied colour: 0.25 at alpha 0.5 is straight 0.5 (a PNG holds it so),
+        # and an EXR output premultiplies it again.
+        pm = self.path("pm.exr")
+        subprocess.run([oiiotool, "--pattern", "fill:color=0.25,0.25,0.25,0.5", "2x2", "4", "-d", "float", "-o", pm],
+                       check=True)
+        st("tree", pm, "--lossless", "-o", self.path("pm.spt"), "-q")
+        st("reconstruct", self.path("pm.spt"), "--source", "tree", "-o", self.path("pm.png"))
+        png = io.imread(self.path("pm.png"))
+        png = png.astype(float) / np.iinfo(png.dtype).max
+        np.testing.assert_allclose(png, 0.5, atol=3e-3)
+        st("reconstruct", self.path("pm.spt"), "--source", "tree", "-o", self.path("pm_out.exr"))
+        dump = subprocess.run([oiiotool, "--dumpdata", self.path("pm_out.exr")], capture_output=True, text=True).stdout
+        first = [float(v) for v in dump.splitlines()[1].split(":")[1].split()]
+        np.testing.assert_allclose(first, [0.25, 0.25, 0.25, 0.5], atol=2e-4)
+        # A fourth channel that the file does not call alpha is refused, not taken for it.
+        rgbz = self.path("rgbz.exr")
+        subprocess.run([oiiotool, "--pattern", "fill:color=0.2,0.4,0.6,5.0", "4x3", "4", "--chnames", "R,G,B,Z",
+                        "-d", "float", "-o", rgbz], check=True)
+        self.refused(["tree", rgbz, "-o", self.path("z.spt")], 65, "rgbz.exr: 4 channels (R,G,B,Z) and none is alpha",
+                     self.path("z.spt"))
+
+    def test_size_limits_are_checked_before_decoding(self):
+        thin = self.path("thin.pgm")
+        h = 89478484  # (1 + 2) x (h + 2) > 2^28, though 1 x h is below it
+        with open(thin, "wb") as f:
+            f.write(b"P5\n1 %d\n255\n" % h)  # the header only: decoding would fail, later
+        self.refused(["tree", thin, "-o", self.path("t.spt")], 65, "thin.pgm: 1x89478484 pixels is too large for the tree builder")
+
+    def test_interval_past_the_level_range_and_exact_area_fractions(self):
+        img = np.full((4, 4), 10, np.uint8)
+        img[0, 0] = 200
+        src = self.path("c.png")
+        io.imsave(src, img, check_contrast=False)
+        for kind in ("max", "min"):  # used to overflow and crash
+            st("tree", src, "-o", self.path("i.spt"), "--layers", "2", "--interval", "2147483647", "--tree", kind, "-q")
+            info = json.loads(st("inspect", self.path("i.spt"), "--json").stdout)
+            self.assertEqual(info["channels"][0]["node_count"], 1, kind)
+        # A node of exactly F of the image stays (7 of 100 pixels at --min-area 0.07).
+        img = np.zeros((10, 10), np.uint8)
+        img.flat[:7] = 50
+        io.imsave(src, img, check_contrast=False)
+        for frac, nodes in (("0.07", 2), ("0.0701", 1)):
+            st("tree", src, "-o", self.path("a.spt"), "--min-area", frac, "-q")
+            info = json.loads(st("inspect", self.path("a.spt"), "--json").stdout)
+            self.assertEqual(info["channels"][0]["node_count"], nodes, frac)
+
+    def test_every_selected_layer_has_a_node(self):
+        # Rows at 0, 3 and 100: the selection passes level 5, which no pixel has; it stands for
+        # the next level a pixel has (100), so the two selected layers are 0 and 100.
+        img = np.array([[0] * 3, [3] * 3, [100] * 3], np.uint8)
+        src = self.path("l.png")
+        io.imsave(src, img, check_contrast=False)
+        st("tree", src, "-o", self.path("l.spt"), "--layers", "2", "--interval", "5", "-q")
+        meta = json.loads(st("inspect", self.path("l.spt"), "--meta").stdout)
+        levels = meta["meta"]["stages"]["tree"]["selected_levels"]["gray"]
+        info = json.loads(st("inspect", self.path("l.spt"), "--json").stdout)
+        self.assertEqual(len(levels), info["channels"][0]["node_count"], levels)
+        self.assertEqual(levels, [0, 100])
 
 
 class OutputPaths(Workdir):

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <zstd.h>
 
 #include "spt/container.hpp"
 #include "spt/errors.hpp"
@@ -278,6 +279,64 @@ TEST_F(Crafted, StructuralErrorsWithValidChecksums) {
         append_chunk(out, "META", 1, std::span(reinterpret_cast<const std::uint8_t*>(meta.data()), meta.size()), 1000);
         append_chunk(out, "END ", 0, {}, 0);
         EXPECT_NE(expect_data_error(out, "c").find("c: META: zstd"), std::string::npos);
+    }
+}
+
+// What SPEC.md refuses that a checksum does not catch (review of 2026-12-13).
+TEST_F(Crafted, SpecViolationsWithValidChecksumsAreRefused) {
+    const auto meta = chunk_bytes(file, info.chunks[0]);
+    const std::vector<std::uint8_t> header(file.begin(), file.begin() + kHeaderSize);
+    // END with a raw length or flags.
+    for (const auto& [flags, raw] : {std::pair<std::uint32_t, std::uint64_t>{1, 0}, {0, 5}}) {
+        std::vector<std::uint8_t> out(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(info.chunks.back().offset));
+        append_chunk(out, "END ", flags, {}, raw);
+        const auto msg = expect_data_error(out, "c");
+        EXPECT_NE(msg.find("c: END : END chunk"), std::string::npos) << msg;
+    }
+    // A chunk of two zstd frames (the second empty): SPEC section 1 allows one.
+    {
+        const auto& t = info.chunks[1];
+        ASSERT_EQ(t.type, "TREE");
+        ASSERT_EQ(t.flags & 1u, 1u);
+        const auto stored = chunk_bytes(file, t);  // 24 header bytes, the frame, 8 checksum bytes
+        std::vector<std::uint8_t> two(stored.begin() + 24, stored.begin() + 24 + static_cast<std::ptrdiff_t>(t.stored_length));
+        std::vector<std::uint8_t> empty(ZSTD_compressBound(0));
+        empty.resize(ZSTD_compress(empty.data(), empty.size(), nullptr, 0, 3));
+        two.insert(two.end(), empty.begin(), empty.end());
+        std::vector<std::uint8_t> out(header);
+        out.insert(out.end(), meta.begin(), meta.end());
+        append_chunk(out, "TREE", 1, two, t.raw_length);
+        for (std::size_t i = 2; i < info.chunks.size(); ++i) {
+            const auto c = chunk_bytes(file, info.chunks[i]);
+            out.insert(out.end(), c.begin(), c.end());
+        }
+        const auto msg = expect_data_error(out, "c");
+        EXPECT_NE(msg.find("c: TREE: zstd payload is damaged"), std::string::npos) << msg;
+    }
+    // "meta" that is not an object.
+    {
+        nlohmann::json j = container_meta_json(doc);
+        j["meta"] = "x";
+        const std::string text = j.dump();
+        std::vector<std::uint8_t> out(header);
+        append_chunk(out, "META", 0, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), text.size());
+        for (std::size_t i = 1; i < info.chunks.size(); ++i) {
+            const auto c = chunk_bytes(file, info.chunks[i]);
+            out.insert(out.end(), c.begin(), c.end());
+        }
+        const auto msg = expect_data_error(out, "c");
+        EXPECT_NE(msg.find("c: META: \"meta\" is not an object"), std::string::npos) << msg;
+    }
+}
+
+TEST(Files, EndlessStreamsThatAreNotContainersFailAtOnce) {
+    // /dev/zero never ends; its first 8 bytes are not the signature.
+    try {
+        (void)read_container("/dev/zero");
+        ADD_FAILURE() << "read /dev/zero";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitData);
+        EXPECT_EQ(std::string(e.what()), "/dev/zero: header: bad signature (not a .spt file, or damaged in transfer)");
     }
 }
 

@@ -127,6 +127,40 @@ TEST(CpCodec, DecodersRejectGarbageAndWrongCounts) {
     }
 }
 
+// Draco allocates for the point count its stream claims: a forged count (here 2^28 for a
+// 100-point stream) is refused from the header, before Draco decodes anything.
+TEST(CpCodec, ForgedDracoPointCountIsRefusedFromTheHeader) {
+    const auto v = spline_like_points(100, 8);
+    const std::size_t n = v.size() / 3;
+    const auto di = encode_cp_draco_int(v);
+    ASSERT_GE(di.size(), 15u);
+    EXPECT_EQ(decode_cp_draco(di, n), v);
+    auto forged = di;
+    const std::uint32_t claim = 1u << 28;
+    for (int i = 0; i < 4; ++i) forged[11 + i] = static_cast<std::uint8_t>(claim >> (8 * i));
+    try {
+        (void)decode_cp_draco(forged, n);
+        ADD_FAILURE() << "forged count accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("point count does not match"), std::string::npos) << e.what();
+    }
+    // Even when the caller expects that count: a stream this short may not hold it.
+    try {
+        (void)decode_cp_draco(forged, claim);
+        ADD_FAILURE() << "2^28 points in a short stream accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("more points than a stream of this size"), std::string::npos) << e.what();
+    }
+    // The writer never picks Draco for clouds denser than the reader accepts: 20000 equal points.
+    const std::vector<std::int32_t> flat(3 * 20000, 5);
+    const CpEncoded coded = encode_cp_best(flat, 1);
+    EXPECT_TRUE(coded.coder == CpCoder::DeltaZstd || flat.size() / 3 <= kDracoMaxPointsPerByte * coded.bytes.size());
+    EXPECT_EQ(decode_cp(coded.coder, coded.bytes, 20000), flat);
+    auto with_metadata = di;
+    with_metadata[9] = 0x80;  // the metadata flag
+    EXPECT_THROW((void)decode_cp_draco(with_metadata, n), Error);
+}
+
 TEST(CpCodec, VersionsForProvenance) {
     const auto j = codec_versions();
     EXPECT_EQ(j.at("draco"), "1.5.5");

@@ -538,15 +538,22 @@ TEST(Interpolate, SmoothRampBetweenNestedDiscs) {
 }
 
 TEST(Overlay, HighlightPaintsOnlyTheShape) {
-    const Splines sp = one_node(1, {{10, 10, 2}, {30, 20, 3}});
+    Splines sp;
+    begin_node(sp);  // the root, without splines
+    begin_node(sp);
+    add_spline(sp, 1, {{10, 10, 2}, {30, 20, 3}});
     const int w = 40, h = 32;
     std::vector<std::uint16_t> gray(static_cast<std::size_t>(w) * h, 80);
     std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
     gray_to_rgb8(gray.data(), w, h, 8, rgb.data());
     EXPECT_EQ(rgb[0], 80);
-    const std::vector<std::uint32_t> sel{0};
+    std::vector<std::uint8_t> whole(rgb);
+    const std::vector<std::uint32_t> root{0};
+    highlight_nodes(sp, root, w, h, whole.data());  // the root's shape is the whole image
+    for (std::size_t p = 0; p < whole.size(); p += 3) ASSERT_EQ(whole[p], 255);
+    const std::vector<std::uint32_t> sel{1};
     highlight_nodes(sp, sel, w, h, rgb.data());
-    const auto mask = node_mask(sp, 0, w, h);
+    const auto mask = node_mask(sp, 1, w, h);
     for (std::size_t p = 0; p < mask.size(); ++p) {
         if (mask[p] != 0) {
             ASSERT_EQ(rgb[3 * p], 255);

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
             app.add_option("--channel", channel, "Channel name or index for --node (default: the first)");
         },
         [&](const spt::CommonOptions&) {
-            const std::vector<std::uint8_t> bytes = spt::read_file_bytes(file);
+            const std::vector<std::uint8_t> bytes = spt::read_container_bytes(file);
             const std::string name = file == "-" ? "<stdin>" : file;
             const spt::ContainerInfo info = spt::list_chunks(bytes, name);
             const spt::Document doc = spt::deserialize(bytes, name);

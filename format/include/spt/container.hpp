@@ -34,6 +34,8 @@ void write_container(const Document& doc, const std::string& path, int threads =
 
 // Whole-file helpers shared by every tool (same "-" and atomic-rename rules).
 std::vector<std::uint8_t> read_file_bytes(const std::string& path);
+// read_file_bytes for a container: fails (exit 65) once the first 8 bytes are not its signature.
+std::vector<std::uint8_t> read_container_bytes(const std::string& path);
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes);
 // The first half of write_file_atomic (a file path, not "-"): the bytes complete and synced
 // under a temporary name beside `path`; errors name `path`. commit_staged puts it in place.

@@ -24,6 +24,10 @@ const char* cp_coder_name(CpCoder coder);
 
 // Largest magnitude of a quantized coordinate that the coders accept (|v| <= kCpMaxAbs).
 inline constexpr std::int32_t kCpMaxAbs = (1 << 23) - 1;
+// Most points a Draco stream may hold per byte. Draco's decoder allocates for every point before
+// it finds a stream short, so a stream may claim only this many (ours hold ~0.3 a byte);
+// writers code denser clouds with delta+zstd, whose decoder grows only with its output.
+inline constexpr std::size_t kDracoMaxPointsPerByte = 64;
 
 // Delta + zstd. decode_* need the expected triple count and throw spt::Error(kExitData, what)
 // (message without file/chunk prefix) on any malformed input.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include <OpenImageIO/imageio.h>
 
@@ -48,17 +49,23 @@ std::string pixel_error(OIIO::ImageInput& input) {
     return text.empty() ? "the pixel data is truncated or corrupt" : one_line(text);
 }
 
-// All pixels as `type` into `out`. Scanline files are read a strip at a time, the buffer growing
-// only as rows arrive: a 100-byte file whose header claims 16000x16000 pixels fails on its
-// first strip instead of allocating gigabytes first.
+// All pixels as `type` into `out`. Files are read a strip (scanline files) or a row of tiles
+// (tiled files) at a time, the buffer growing only as rows arrive: a 100-byte file whose header
+// claims 16000x16000 pixels fails on its first strip instead of allocating gigabytes first.
 template <class T>
 void read_pixels(OIIO::ImageInput& input, const std::string& path, OIIO::TypeDesc type, std::vector<T>& out) {
     const OIIO::ImageSpec& spec = input.spec();
     const std::size_t row = std::size_t(spec.width) * std::size_t(spec.nchannels);
     bool ok = true;
     if (spec.tile_width > 0) {
-        out.resize(row * std::size_t(spec.height));
-        ok = input.read_image(0, 0, 0, spec.nchannels, type, out.data());
+        const int strip = std::max(1, spec.tile_height);
+        out.clear();
+        for (int y = 0; ok && y < spec.height; y += strip) {
+            const int rows = std::min(strip, spec.height - y);
+            out.resize(row * std::size_t(y + rows));
+            ok = input.read_tiles(0, 0, spec.x, spec.x + spec.width, spec.y + y, spec.y + y + rows, spec.z, spec.z + 1, 0,
+                                  spec.nchannels, type, out.data() + row * std::size_t(y));
+        }
     } else {
         const int strip = static_cast<int>(std::max<std::size_t>(1, (std::size_t(1) << 22) / row));
         out.clear();
@@ -70,6 +77,24 @@ void read_pixels(OIIO::ImageInput& input, const std::string& path, OIIO::TypeDes
         }
     }
     if (!ok) fail(kExitData, path + ": cannot read pixels: " + pixel_error(input));
+}
+
+// Premultiplied colour to straight: c / a where a > 0 (rounded and clamped for integers; a
+// transparent pixel's colour stays 0).
+template <class T>
+void unpremultiply(std::vector<T>& values, int channels, int alpha, T opaque) {
+    for (std::size_t p = 0; p + std::size_t(channels) <= values.size(); p += std::size_t(channels)) {
+        const double a = double(values[p + std::size_t(alpha)]) / double(opaque);
+        if (!(a > 0)) continue;
+        for (int c = 0; c < channels; ++c) {
+            if (c == alpha) continue;
+            T& v = values[p + std::size_t(c)];
+            if constexpr (std::is_floating_point_v<T>)
+                v = T(v / a);
+            else
+                v = T(std::min(double(opaque), std::nearbyint(double(v) / a)));
+        }
+    }
 }
 
 void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image) {
@@ -87,6 +112,11 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     if (pixels > max_pixels)
         fail(kExitData, path + ": " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                             " pixels exceeds --max-pixels " + std::to_string(max_pixels));
+    // The tree builder indexes the image with a one-pixel border in 28 bits: refused here, before
+    // any pixel is decoded, rather than after.
+    if ((std::uint64_t(spec.width) + 2) * (std::uint64_t(spec.height) + 2) >= (std::uint64_t(1) << 28))
+        fail(kExitData, path + ": " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                            " pixels is too large for the tree builder ((width + 2) x (height + 2) must be below 2^28)");
     const int nch = spec.nchannels;
     if (nch < 1 || nch > 4) fail(kExitData, path + ": " + std::to_string(nch) + " channels (supported: 1 to 4)");
     if (nch == 4) {
@@ -103,7 +133,19 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     image.height = static_cast<std::uint32_t>(spec.height);
     image.channels = nch;
     const bool has_alpha = nch == 2 || nch == 4;
-    image.alpha_channel = has_alpha ? (spec.alpha_channel >= 0 ? spec.alpha_channel : nch - 1) : -1;
+    // Two or four channels are gray or RGB with alpha, and the file must say which one is alpha:
+    // a depth or unspecified extra channel is not silently taken for it.
+    if (has_alpha && (spec.alpha_channel < 0 || spec.alpha_channel >= nch)) {
+        std::string names;
+        for (const auto& n : spec.channelnames) names += (names.empty() ? "" : ",") + n;
+        fail(kExitData, path + ": " + std::to_string(nch) + " channels (" + names +
+                            ") and none is alpha: supported are gray, gray+alpha, RGB and RGBA");
+    }
+    image.alpha_channel = has_alpha ? spec.alpha_channel : -1;
+    // Straight colour is what the tree sees and the writers store. Files whose alpha is
+    // associated (EXR, TIFFs marked so, WebP as OpenImageIO decodes it) come premultiplied; the
+    // readers of straight-alpha files mark the spec when asked to keep it as stored.
+    const bool premultiplied = has_alpha && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 0;
     image.format_name = input->format_name();
     const OIIO::TypeDesc native = spec.format;
     const bool is8 = native == OIIO::TypeDesc::UINT8 && spec.channelformats.empty();
@@ -115,24 +157,33 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     if (image.from_float) {
         std::vector<float> values;
         read_pixels(*input, path, OIIO::TypeDesc::FLOAT, values);
-        double lo = 0.0, hi = 1.0;
-        for (float v : values) {
+        for (float v : values)
             if (!std::isfinite(v)) fail(kExitData, path + ": image holds NaN or infinite samples");
-            lo = std::min(lo, double(v));
-            hi = std::max(hi, double(v));
-        }
+        if (premultiplied) unpremultiply(values, nch, image.alpha_channel, 1.0f);
+        // Colour over [min(0, lo), max(1, hi)] of the colour samples; alpha over [0, 1] (clamped),
+        // so that opaque stays opaque whatever the colour range.
+        double lo = 0.0, hi = 1.0;
+        for (std::size_t i = 0; i < values.size(); ++i)
+            if (int(i % std::size_t(nch)) != image.alpha_channel) {
+                lo = std::min(lo, double(values[i]));
+                hi = std::max(hi, double(values[i]));
+            }
         image.float_lo = lo;
         image.float_hi = hi;
         samples.resize(values.size());
-        for (std::size_t i = 0; i < values.size(); ++i)
-            samples[i] = static_cast<std::uint16_t>(
-                std::clamp(std::lround((values[i] - lo) / (hi - lo) * 65535.0), 0L, 65535L));
+        for (std::size_t i = 0; i < values.size(); ++i) {
+            const bool is_alpha = int(i % std::size_t(nch)) == image.alpha_channel;
+            const double unit = is_alpha ? double(values[i]) : (values[i] - lo) / (hi - lo);
+            samples[i] = static_cast<std::uint16_t>(std::clamp(std::lround(unit * 65535.0), 0L, 65535L));
+        }
     } else if (is8) {
         std::vector<std::uint8_t> bytes;
         read_pixels(*input, path, OIIO::TypeDesc::UINT8, bytes);
+        if (premultiplied) unpremultiply(bytes, nch, image.alpha_channel, std::uint8_t{255});
         samples.assign(bytes.begin(), bytes.end());
     } else {
         read_pixels(*input, path, OIIO::TypeDesc::UINT16, samples);
+        if (premultiplied) unpremultiply(samples, nch, image.alpha_channel, std::uint16_t{65535});
     }
     // Some readers (JPEG, TIFF) fill the rows of a truncated file and still report success,
     // leaving the reason as a pending error: a damaged image, not a short one.
@@ -157,7 +208,9 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     OIIO::ImageSpec spec(int(width), int(height), channels, type);
     if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
     if (channels == 2) spec.channelnames = {"Y", "A"};
-    spec.attribute("oiio:UnassociatedAlpha", 1);  // samples are straight (not premultiplied)
+    // Samples are straight (not premultiplied); OpenEXR stores associated alpha by definition, so
+    // for it the colour is premultiplied below instead.
+    if (!is_float_format) spec.attribute("oiio:UnassociatedAlpha", 1);
     // Writers that size their samples from this attribute (PNM) would write 16-bit data as 8-bit.
     if (!is_float_format) spec.attribute("oiio:BitsPerSample", bit_depth == 8 ? 8 : 16);
     // zlib level 3: 2.3x faster than the default 6 for ~7% larger files (rebuilt images are
@@ -172,6 +225,9 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
             const bool is_alpha = (channels == 2 || channels == 4) && (i % channels) == std::size_t(channels - 1);
             values[i] = float(from_float && !is_alpha ? float_lo + unit * (float_hi - float_lo) : unit);
         }
+        if (channels == 2 || channels == 4)
+            for (std::size_t p = 0; p < values.size(); p += std::size_t(channels))
+                for (int c = 0; c + 1 < channels; ++c) values[p + std::size_t(c)] *= values[p + std::size_t(channels - 1)];
         ok = output->write_image(OIIO::TypeDesc::FLOAT, values.data());
     } else if (bit_depth == 8) {
         std::vector<std::uint8_t> bytes(samples.begin(), samples.end());

@@ -56,13 +56,14 @@ Document encode_image(const std::string& path, EncodeParams params, int threads,
                                        threads);
     t.tree_ms = ms_since(start);
     start = clock::now();
-    skeletonize_document(doc, params.skeletonize, threads);
+    // Stage errors (an option the image cannot take, such as too fine a --quant-step) name the input.
+    naming_file(path, [&] { skeletonize_document(doc, params.skeletonize, threads); });
     t.skeletonize_ms = ms_since(start);
     start = clock::now();
-    fit_document(doc, params.fit, threads);
+    naming_file(path, [&] { fit_document(doc, params.fit, threads); });
     t.fit_ms = ms_since(start);
     start = clock::now();
-    pack_document(doc, params.pack);
+    naming_file(path, [&] { pack_document(doc, params.pack); });
     t.pack_ms = ms_since(start);
     doc.meta["stages"]["encode"] = {{"preset", params.preset}};
     return doc;

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
         [&](CLI::App& app, spt::CommonOptions&) {
             app.add_option("input", input, "Container ('-' = stdin)")->required();
             app.add_option("-o,--output", output, "Output image; the format follows the extension")->required();
-            app.add_option("--source", source, "splines, tree (exact rebuild from a lossless pixel map) or auto")
+            app.add_option("--source", source, "splines, tree (the stored planes exactly, from a lossless pixel map) or auto")
                 ->check(CLI::IsMember({"auto", "splines", "tree"}))->capture_default_str();
             app.add_flag("--interpolate", interpolate, "Smooth gradients between consecutive levels (SDMD)");
             app.add_option("--nodes", nodes_text, "Render only these nodes, e.g. 1,5,10-20 (root is the floor)");

@@ -535,17 +535,27 @@ std::vector<std::uint16_t> select_layers(const std::uint16_t* levels, std::size_
             highest = v;
         }
     }
+    // occupied_from[v]: the lowest level >= v that some pixel has. Selecting a level where no
+    // pixel lies selects the threshold set of the next occupied level (the same node), so it is
+    // recorded and counted as that level: every selected level then has a node of its own.
+    std::vector<int> occupied_from(std::size_t(max_value) + 2, max_value + 1);
+    for (int v = max_value; v >= 0; --v) occupied_from[v] = cumulative[v] > 0 ? v : occupied_from[v + 1];
     for (int v = 1; v <= max_value; ++v) cumulative[v] += cumulative[v - 1];
     for (double& c : cumulative) c /= double(count);
-    const int step = std::max(1, interval * (bit_depth == 8 ? 1 : 257));
+    // In 64 bits: an interval past the level range selects nothing (and must not overflow).
+    const std::int64_t step = std::max<std::int64_t>(1, std::int64_t(interval) * (bit_depth == 8 ? 1 : 257));
 
     auto detect = [&](double tau, std::vector<int>* chosen) {
-        int selected = 0;
-        int i = lowest, s = step;
+        int selected = 0, last = lowest;
+        std::int64_t i = lowest, s = step;
         while (i + s <= highest) {
-            if (cumulative[i + s] - cumulative[i] > tau) {
-                if (chosen) chosen->push_back(i + s);
-                ++selected;
+            if (cumulative[std::size_t(i + s)] - cumulative[std::size_t(i)] > tau) {
+                const int level = occupied_from[std::size_t(i + s)];
+                if (level != last) {
+                    if (chosen) chosen->push_back(level);
+                    ++selected;
+                    last = level;
+                }
                 i += s;
                 s = step;
             } else {

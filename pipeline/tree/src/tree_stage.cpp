@@ -1,5 +1,7 @@
 #include "spt/tree_stage.hpp"
 
+#include <cmath>
+
 #include "spt/component_tree.hpp"
 #include "spt/parallel.hpp"
 
@@ -35,7 +37,9 @@ Document build_tree_document(const PlaneImage& image, const TreeParams& params, 
         std::vector<std::uint8_t> keep(n, 1);
         bool simplify = false;  // the area filter
         if (params.min_area > 0) {
-            const double threshold = params.min_area * double(pixels);
+            // A node of exactly F of the image stays: F * N within rounding of a whole number is it.
+            double threshold = params.min_area * double(pixels);
+            if (std::fabs(threshold - std::nearbyint(threshold)) <= 1e-9 * threshold) threshold = std::nearbyint(threshold);
             for (std::size_t i = 1; i < n; ++i)
                 if (double(tree.nodes.area[i]) < threshold) keep[i] = 0, simplify = true;
         }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
@@ -10,20 +11,37 @@
 namespace spt {
 
 // Number checks for options. CLI11's NonNegativeNumber and PositiveNumber print their upper bound,
-// the largest double, as a 300-digit number; these say plainly what is wanted.
+// the largest double, as a 300-digit number, and its Range lets NaN through; these say plainly
+// what is wanted, and every number must be finite (nan, inf and 1e999 are refused).
+inline bool finite_number(const std::string& text, double& v) {
+    char* end = nullptr;
+    v = std::strtod(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' && std::isfinite(v);
+}
 inline CLI::Validator number_at_least(double lowest, bool strictly, const char* name) {
     return CLI::Validator(
         [=](std::string& text) -> std::string {
-            char* end = nullptr;
-            const double v = std::strtod(text.c_str(), &end);
-            const bool ok = end != text.c_str() && *end == '\0' && (strictly ? v > lowest : v >= lowest);
-            return ok ? std::string() : "must be a number " + std::string(strictly ? "> " : ">= ") + std::to_string(int(lowest)) +
-                                            " (got " + text + ")";
+            double v = 0;
+            const bool ok = finite_number(text, v) && (strictly ? v > lowest : v >= lowest);
+            return ok ? std::string() : "must be a finite number " + std::string(strictly ? "> " : ">= ") +
+                                            std::to_string(int(lowest)) + " (got " + text + ")";
         },
         name);
 }
 inline const CLI::Validator kNonNegative = number_at_least(0, false, "NONNEGATIVE");
 inline const CLI::Validator kPositive = number_at_least(0, true, "POSITIVE");
+inline const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+        double v = 0;
+        return finite_number(text, v) ? std::string() : "must be a finite number (got " + text + ")";
+    },
+    "FINITE");
+inline const CLI::Validator kFraction(
+    [](std::string& text) -> std::string {
+        double v = 0;
+        return finite_number(text, v) && v >= 0 && v <= 1 ? std::string() : "must be a number from 0 to 1 (got " + text + ")";
+    },
+    "[0, 1]");
 
 // Decimal digits that fit 64 unsigned bits (CLI11 would clamp 2^64 and wrap -1 to 2^64 - 1).
 inline const CLI::Validator kUnsigned64(

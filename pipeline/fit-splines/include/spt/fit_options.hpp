@@ -11,7 +11,7 @@ namespace spt {
 
 inline void add_fit_options(CLI::App& app, FitStageParams& params) {
     app.add_option("--tolerance", params.tolerance_px, "Position tolerance in pixels (overrides --tolerance-diagonal)")
-        ->check(spt::kNonNegative);
+        ->check(spt::kPositive);
     app.add_option("--tolerance-diagonal", params.tolerance_diagonal, "Position tolerance as a fraction of the diagonal")
         ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--radius-tolerance", params.radius_tolerance_px, "Radius tolerance in pixels (0 = the position tolerance)")
@@ -21,6 +21,7 @@ inline void add_fit_options(CLI::App& app, FitStageParams& params) {
         ->check(CLI::Range(4, 64))->capture_default_str();
     app.add_option("--spill-allowance", params.spill_allowance_px,
                    "Conservative radii: max spill of rebuilt discs past the skeleton (px); negative = off (faster)")
+        ->check(spt::kFinite)
         ->capture_default_str();
 }
 

@@ -16,9 +16,9 @@ inline void add_skeletonize_options(CLI::App& app, SkeletonizeParams& params) {
         ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--min-fragment", params.min_fragment,
                    "Drop skeleton fragments shorter than this fraction of sqrt(W*H)")
-        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+        ->check(spt::kFraction)->capture_default_str();
     app.add_option("--fill-holes", params.fill_holes, "Fill holes of each CC smaller than this fraction of the image")
-        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+        ->check(spt::kFraction)->capture_default_str();
 }
 
 }  // namespace spt

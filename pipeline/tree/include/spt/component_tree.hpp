@@ -25,8 +25,9 @@ ComponentTree build_component_tree(const std::uint16_t* levels, std::uint32_t wi
 // The paper's layer selection on the normalized cumulative histogram (DESIGN §4.1; reference
 // SDMD find_layers): from the root level, with step s = d, select level i+s when the fraction of
 // pixels in (i, i+s] exceeds tau, else grow s; tau found by bisection so that `layers` levels are
-// selected (exactly when reachable, else the nearest count below). Returned: the selected levels
-// plus the root level (ascending). For a min-tree the scan runs from the maximum downwards.
+// selected (exactly when reachable, else the nearest count below). A selected level that no pixel
+// has stands for the next level a pixel has (the same threshold set), and is counted once.
+// Returned: the selected levels plus the root level (ascending). For a min-tree the scan runs from the maximum downwards.
 // `interval` is in 8-bit units (scaled by 257 for 16-bit channels).
 std::vector<std::uint16_t> select_layers(const std::uint16_t* levels, std::size_t count, int bit_depth,
                                          TreeKind kind, int layers, int interval);

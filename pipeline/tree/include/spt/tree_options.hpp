@@ -25,14 +25,16 @@ inline void add_tree_options(CLI::App& app, TreeCli& cli) {
         ->check(CLI::IsMember({4, 8}))->capture_default_str();
     app.add_option("--min-area", cli.params.min_area,
                    "Nodes smaller than this fraction of the image area merge into their parent")
-        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+        ->check(spt::kFraction)->capture_default_str();
     app.add_option("--layers", cli.params.layers, "Keep L levels chosen from the cumulative histogram (0 = all)")
         ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--interval", cli.params.interval, "Just-distinguishable interval d of the layer selection")
         ->check(spt::kPositive)->capture_default_str();
     app.add_flag("--lossless", cli.params.lossless, "Keep the pixel-to-node map (exact rebuild from the tree)");
     app.add_flag("--gray", cli.read.to_gray, "Use only the luma of a colour image");
-    app.add_option("--max-pixels", cli.read.max_pixels, "Refuse images with more pixels than this")->capture_default_str();
+    app.add_option("--max-pixels", cli.read.max_pixels, "Refuse images with more pixels than this")
+        ->check(spt::kUnsigned64)
+        ->capture_default_str();
 }
 
 }  // namespace spt
