@@ -13,11 +13,12 @@ with tempfile.TemporaryDirectory() as tmp:
     from skimage import io
     path = os.path.join(tmp, "camera2048.png")
     io.imsave(path, tiled, check_contrast=False)
-    # Under the malloc setting that the `splinetree` front command gives every stage (large
-    # arrays on transparent huge pages): `splinetree tree` runs the builder that way.
+    # Under the malloc settings that the `splinetree` front command gives every stage
+    # (tools/splinetree/main.cpp): `splinetree tree` runs the builder that way.
     env = dict(os.environ)
-    if "glibc.malloc.hugetlb" not in env.get("GLIBC_TUNABLES", ""):
-        env["GLIBC_TUNABLES"] = ":".join(filter(None, [env.get("GLIBC_TUNABLES"), "glibc.malloc.hugetlb=1"]))
+    for setting in ("glibc.malloc.hugetlb=1", "glibc.malloc.mmap_threshold=33554432"):
+        if setting.split("=")[0] + "=" not in env.get("GLIBC_TUNABLES", ""):
+            env["GLIBC_TUNABLES"] = ":".join(filter(None, [env.get("GLIBC_TUNABLES"), setting]))
     ours = json.loads(subprocess.run([os.path.join(build, "bin", "tree_bench"), path, str(size), "5"],
                                      check=True, capture_output=True, text=True, env=env).stdout)
 best = {}

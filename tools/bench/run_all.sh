@@ -10,9 +10,11 @@ py=/usr/bin/python3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 camera=/usr/lib/python3/dist-packages/skimage/data/camera.png
-# The benchmark programs run under the malloc setting that the `splinetree` front command
-# gives every stage (large arrays on transparent huge pages).
-case ":${GLIBC_TUNABLES:-}:" in *:glibc.malloc.hugetlb=*) ;; *) export GLIBC_TUNABLES="${GLIBC_TUNABLES:+$GLIBC_TUNABLES:}glibc.malloc.hugetlb=1" ;; esac
+# The benchmark programs run under the malloc settings that the `splinetree` front command
+# gives every stage (tools/splinetree/main.cpp).
+for setting in glibc.malloc.hugetlb=1 glibc.malloc.mmap_threshold=33554432; do
+  case ":${GLIBC_TUNABLES:-}:" in *:"${setting%%=*}"=*) ;; *) export GLIBC_TUNABLES="${GLIBC_TUNABLES:+$GLIBC_TUNABLES:}$setting" ;; esac
+done
 {
   echo "# Measured results"
   echo

@@ -1,8 +1,7 @@
 // Max-tree construction speed and memory: camera tiled to SIZE x SIZE, one thread.
-// Usage: tree_bench IMAGE [SIZE=2048] [REPEATS=7] -> one JSON line. Run it with
-// GLIBC_TUNABLES=glibc.malloc.hugetlb=1, as bench_tree.py does (the setting `splinetree` gives
-// every stage; without it the node arrays land on 4 KiB pages, whose first writes cost ~30 ms
-// more on this VM).
+// Usage: tree_bench IMAGE [SIZE=2048] [REPEATS=7] -> one JSON line. Run it under the malloc
+// settings of the `splinetree` front command, as bench_tree.py does (without them the node arrays
+// land on 4 KiB pages, whose first writes cost ~30 ms more on this VM).
 #include <sys/resource.h>
 
 #include <algorithm>

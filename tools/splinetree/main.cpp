@@ -67,14 +67,17 @@ int main(int argc, char** argv) {
     for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
     args.push_back(nullptr);
 
-    // Large allocations of the stage on transparent huge pages (glibc >= 2.35; a no-op where
-    // THP is off): one fault per 2 MiB instead of per 4 KiB when a container is decoded.
-    // Reading the paper camera container cold: 72 -> 19 ms.
+    // The stage's allocations on transparent huge pages (glibc >= 2.35; a no-op where THP is
+    // off), one fault per 2 MiB instead of per 4 KiB, and blocks up to 32 MiB from the heap, which
+    // those pages back, instead of separate 4 KiB-paged mappings (a first write to a 4 KiB page
+    // costs 7-20 us on this VM). Decoding the paper camera container in a fresh process:
+    // 72 -> 55 ms with the first, -> 17-20 ms with both; the max-tree's post-flood passes 43 -> 14 ms.
     std::string tunables = std::getenv("GLIBC_TUNABLES") != nullptr ? std::getenv("GLIBC_TUNABLES") : "";
-    if (tunables.find("glibc.malloc.hugetlb") == std::string::npos) {
-        tunables += std::string(tunables.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
-        ::setenv("GLIBC_TUNABLES", tunables.c_str(), 1);
+    for (const char* setting : {"glibc.malloc.hugetlb=1", "glibc.malloc.mmap_threshold=33554432"}) {
+        const std::string name(setting, std::strchr(setting, '='));
+        if (tunables.find(name + "=") == std::string::npos) tunables += std::string(tunables.empty() ? "" : ":") + setting;
     }
+    ::setenv("GLIBC_TUNABLES", tunables.c_str(), 1);
     std::error_code ec;
     const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
     if (!ec) {
