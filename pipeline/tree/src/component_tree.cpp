@@ -154,9 +154,12 @@ public:
             fill = 0;
         }
         entries_[std::size_t(top) * kChunk + fill++] = entry;
-        ++size_;
     }
-    bool empty() const { return size_ == 0; }
+    bool empty() const {
+        for (std::uint64_t s : summary_)
+            if (s != 0) return false;
+        return true;
+    }
     // Pops an entry of the lowest key (call only when not empty). `following`: the entry below
     // it in its stack, likely the one popped next (to prefetch its pixel), or the popped one.
     std::uint32_t pop_lowest(std::uint32_t& following) {
@@ -182,7 +185,6 @@ public:
                 if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
             }
         }
-        --size_;
         return entry;
     }
 
@@ -195,7 +197,6 @@ private:
     std::vector<std::uint32_t> free_;
     std::uint32_t fresh_ = 0;                // chunks below this index have been used
     std::vector<std::uint64_t> words_, summary_;
-    std::size_t size_ = 0;
 };
 
 // Per node in creation order (numbered from 1), the attributes of its full CC; the bbox in
