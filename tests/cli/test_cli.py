@@ -305,6 +305,44 @@ class StageOptionsAndImages(Workdir):
         self.refused(["tree", rgbz, "-o", self.path("z.spt")], 65, "rgbz.exr: 4 channels (R,G,B,Z) and none is alpha",
                      self.path("z.spt"))
 
+    def test_straight_alpha_formats_stay_exact(self):
+        # Formats whose readers return straight colour are not divided by alpha; OpenImageIO's GIF
+        # and gray+alpha TGA readers mark no (or an out-of-range) alpha channel but name it.
+        from PIL import Image
+        rgba = np.zeros((4, 6, 4), np.uint8)
+        rgba[..., 0], rgba[..., 1], rgba[..., 2] = 200, 100, 50
+        rgba[..., 3] = np.arange(24).reshape(4, 6) * 10 + 10
+        for ext in ("png", "bmp", "tga", "sgi"):
+            src = self.path("s." + ext)
+            Image.fromarray(rgba).save(src)
+            st("tree", src, "--lossless", "-o", self.path("s.spt"), "-q")
+            st("reconstruct", self.path("s.spt"), "--source", "tree", "-o", self.path("s_out.png"))
+            out = np.asarray(Image.open(self.path("s_out.png")))
+            np.testing.assert_array_equal(out[..., 3], rgba[..., 3], err_msg=ext)
+            self.assertLessEqual(int(np.abs(out[..., :3].astype(int) - rgba[..., :3]).max()), 1, ext)  # YCbCr rounding
+        la = np.stack([np.full((4, 6), 90, np.uint8), rgba[..., 3]], axis=2)
+        Image.fromarray(la, "LA").save(self.path("la.tga"))
+        st("tree", self.path("la.tga"), "--lossless", "-o", self.path("la.spt"), "-q")
+        info = json.loads(st("inspect", self.path("la.spt"), "--json").stdout)
+        self.assertEqual([c["name"] for c in info["channels"]], ["gray", "A"])
+        Image.fromarray(rgba[..., :3]).save(self.path("g.gif"))
+        st("tree", self.path("g.gif"), "-o", self.path("g.spt"), "-q")
+
+    def test_raw_channels_are_written_as_stored(self):
+        oiiotool = "/usr/bin/oiiotool"
+        if not os.path.exists(oiiotool):
+            self.skipTest("oiiotool not installed")
+        pm = self.path("pm.exr")
+        subprocess.run([oiiotool, "--pattern", "fill:color=0.25,0.25,0.25,0.5", "2x2", "4", "-d", "float", "-o", pm],
+                       check=True)
+        st("tree", pm, "--lossless", "-o", self.path("pm.spt"), "-q")
+        st("reconstruct", self.path("pm.spt"), "--source", "tree", "--raw-channels", "-o", self.path("raw.exr"))
+        dump = subprocess.run([oiiotool, "--dumpdata", self.path("raw.exr")], capture_output=True, text=True).stdout
+        y, cb, cr, a = (float(v) for v in dump.splitlines()[1].split(":")[1].split())
+        # Y of straight grey 0.5 (over the colour range [0, 1]), chroma centred, alpha 0.5: not
+        # multiplied by alpha.
+        np.testing.assert_allclose([y, cb, cr, a], [0.5, 0.5, 0.5, 0.5], atol=2e-3)
+
     def test_size_limits_are_checked_before_decoding(self):
         thin = self.path("thin.pgm")
         h = 89478484  # (1 + 2) x (h + 2) > 2^28, though 1 x h is below it

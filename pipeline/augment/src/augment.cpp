@@ -164,7 +164,8 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
 
     // Coherent mode: the corner values of the five fields over the selected control points.
     const bool coherent = params.coherence_px > 0;
-    const std::uint64_t field_key = mix_key(mix_key(seed, 0), 0xf1e1dull);  // (the 0 keeps earlier versions' draws)
+    const std::uint64_t base_key = mix_key(seed, 0);  // (the 0 keeps earlier versions' draws)
+    const std::uint64_t field_key = mix_key(base_key, 0xf1e1dull);
     FieldCache fields[6];
     if (coherent) {
         double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
@@ -205,7 +206,7 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
             ncx = sx / double(e - b);
             ncy = sy / double(e - b);
         }
-        const std::uint64_t node_key = mix_key(mix_key(seed, 0), n);
+        const std::uint64_t node_key = mix_key(base_key, n);
         for (std::size_t i = b; i < e; ++i) {
             const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
             const double x0 = s.x[i], y0 = s.y[i];

@@ -23,7 +23,7 @@ struct RawImage {
     std::vector<std::uint16_t> samples;
 };
 
-inline constexpr int kImageBackendAbi = 1;
+inline constexpr int kImageBackendAbi = 2;
 
 // Both functions throw spt::Error with the messages and exit codes of image_io.hpp.
 struct ImageBackend {
@@ -32,10 +32,11 @@ struct ImageBackend {
     // allocation, channel count, CMYK), then decodes.
     void (*read)(const std::string& path, std::uint64_t max_pixels, RawImage& out);
     // Writes `samples` to `file` (the writer chosen by its extension; EXR gets half floats mapped
-    // back through float_lo/hi when from_float); `shown` is the path named in errors.
+    // back through float_lo/hi when from_float); `shown` is the path named in errors. With
+    // last_is_alpha the last channel is straight alpha (premultiplied into EXR colour).
     void (*write)(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                   int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                  double float_hi, bool from_float);
+                  double float_hi, bool from_float, bool last_is_alpha);
 };
 
 }  // namespace spt

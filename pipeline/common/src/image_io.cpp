@@ -142,7 +142,7 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
 
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                       double float_hi, bool from_float) {
+                       double float_hi, bool from_float, bool last_is_alpha) {
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
     const OutputPlace place = output_place(path);
@@ -154,7 +154,8 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     suffix += target.extension().string();
     const fs::path temp = place.temp_folder / temp_file_name(target.stem().string(), suffix);
     try {
-        backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float);
+        backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
+                        last_is_alpha);
     } catch (...) {
         std::error_code ec;
         fs::remove(temp, ec);
@@ -165,8 +166,9 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
 
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                  std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                 double float_hi, bool from_float) {
-    commit_staged(stage_image(path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float));
+                 double float_hi, bool from_float, bool last_is_alpha) {
+    commit_staged(stage_image(path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
+                              last_is_alpha));
 }
 
 std::string file_content_hash(const std::string& path) {

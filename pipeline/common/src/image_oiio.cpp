@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include <OpenImageIO/imageio.h>
@@ -79,20 +80,23 @@ void read_pixels(OIIO::ImageInput& input, const std::string& path, OIIO::TypeDes
     if (!ok) fail(kExitData, path + ": cannot read pixels: " + pixel_error(input));
 }
 
-// Premultiplied colour to straight: c / a where a > 0 (rounded and clamped for integers; a
-// transparent pixel's colour stays 0).
+// Premultiplied colour to straight: c / a, rounded half up and clamped for integers. Where a
+// float alpha is below 1/255 the colour stays as stored: dividing the faint colour of a nearly
+// transparent pixel blows it up (0.01 at alpha 1e-4 is 100) and would stretch the quantization
+// range of the whole image for a pixel nobody sees.
 template <class T>
-void unpremultiply(std::vector<T>& values, int channels, int alpha, T opaque) {
+void unpremultiply(std::vector<T>& values, int channels, int alpha) {
     for (std::size_t p = 0; p + std::size_t(channels) <= values.size(); p += std::size_t(channels)) {
-        const double a = double(values[p + std::size_t(alpha)]) / double(opaque);
-        if (!(a > 0)) continue;
+        const T a = values[p + std::size_t(alpha)];
         for (int c = 0; c < channels; ++c) {
             if (c == alpha) continue;
             T& v = values[p + std::size_t(c)];
-            if constexpr (std::is_floating_point_v<T>)
-                v = T(v / a);
-            else
-                v = T(std::min(double(opaque), std::nearbyint(double(v) / a)));
+            if constexpr (std::is_floating_point_v<T>) {
+                if (a >= T(1) / 255) v /= a;
+            } else if (a > 0) {
+                constexpr std::uint32_t opaque = std::numeric_limits<T>::max();
+                v = T(std::min<std::uint64_t>(opaque, (std::uint64_t(v) * opaque + a / 2) / a));
+            }
         }
     }
 }
@@ -119,34 +123,45 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
                             " pixels is too large for the tree builder ((width + 2) x (height + 2) must be below 2^28)");
     const int nch = spec.nchannels;
     if (nch < 1 || nch > 4) fail(kExitData, path + ": " + std::to_string(nch) + " channels (supported: 1 to 4)");
-    if (nch == 4) {
-        std::string names;
-        for (const auto& n : spec.channelnames) names += n;
-        // CMYK, or the inks of a colour-separated TIFF that the reader does not convert (its
-        // last channel would otherwise pass for alpha).
-        if (names == "CMYK" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK" ||
-            spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 || names.starts_with("ink"))
-            fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
-    }
+    std::string names;
+    for (const auto& n : spec.channelnames) names += (names.empty() ? "" : ",") + n;
+    // CMYK, or the inks of a colour-separated TIFF that the reader does not convert (its last
+    // channel would otherwise pass for alpha).
+    if (nch == 4 && (names == "C,M,Y,K" || spec.get_string_attribute("jpeg:ColorSpace") == "CMYK" ||
+                     spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 || names.starts_with("ink")))
+        fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
 
     image.width = static_cast<std::uint32_t>(spec.width);
     image.height = static_cast<std::uint32_t>(spec.height);
     image.channels = nch;
     const bool has_alpha = nch == 2 || nch == 4;
-    // Two or four channels are gray or RGB with alpha, and the file must say which one is alpha:
-    // a depth or unspecified extra channel is not silently taken for it.
-    if (has_alpha && (spec.alpha_channel < 0 || spec.alpha_channel >= nch)) {
-        std::string names;
-        for (const auto& n : spec.channelnames) names += (names.empty() ? "" : ",") + n;
-        fail(kExitData, path + ": " + std::to_string(nch) + " channels (" + names +
-                            ") and none is alpha: supported are gray, gray+alpha, RGB and RGBA");
+    image.alpha_channel = -1;
+    if (has_alpha) {
+        // Two or four channels are gray or RGB with alpha. The channel the reader marks is alpha;
+        // otherwise the last one, unless its name says it is something else (a depth "Z", an
+        // unspecified TIFF extra sample "channel3"): OpenImageIO's readers leave the mark off or
+        // out of range for some formats (gray+alpha TGA, GIF) but name such channels "A" or by
+        // their default names (R, G, B, A).
+        const std::string last = spec.channelnames.size() == std::size_t(nch) ? spec.channelnames.back() : "";
+        const bool alpha_name = last == "A" || last == "a" || last == "Alpha" || last == "alpha" ||
+                                (nch == 2 && last == "G");
+        if (spec.alpha_channel >= 0 && spec.alpha_channel < nch)
+            image.alpha_channel = spec.alpha_channel;
+        else if (alpha_name)
+            image.alpha_channel = nch - 1;
+        else
+            fail(kExitData, path + ": " + std::to_string(nch) + " channels (" + names +
+                                ") and none is alpha: supported are gray, gray+alpha, RGB and RGBA");
     }
-    image.alpha_channel = has_alpha ? spec.alpha_channel : -1;
-    // Straight colour is what the tree sees and the writers store. Files whose alpha is
-    // associated (EXR, TIFFs marked so, WebP as OpenImageIO decodes it) come premultiplied; the
-    // readers of straight-alpha files mark the spec when asked to keep it as stored.
-    const bool premultiplied = has_alpha && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 0;
     image.format_name = input->format_name();
+    // Straight colour is what the tree sees and the writers store. OpenEXR stores associated
+    // alpha by definition, a TIFF does unless marked unassociated (its reader marks the spec when
+    // asked to keep such alpha as stored), and OpenImageIO 2.4 premultiplies WebP whatever it is
+    // asked; every other reader returns the file's straight colour.
+    const bool premultiplied =
+        has_alpha && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 0 &&
+        (image.format_name == "openexr" || image.format_name == "tiff" ||
+         (image.format_name == "webp" && OIIO::openimageio_version() < 20500));
     const OIIO::TypeDesc native = spec.format;
     const bool is8 = native == OIIO::TypeDesc::UINT8 && spec.channelformats.empty();
     const bool is16 = native == OIIO::TypeDesc::UINT16 && spec.channelformats.empty();
@@ -159,7 +174,7 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
         read_pixels(*input, path, OIIO::TypeDesc::FLOAT, values);
         for (float v : values)
             if (!std::isfinite(v)) fail(kExitData, path + ": image holds NaN or infinite samples");
-        if (premultiplied) unpremultiply(values, nch, image.alpha_channel, 1.0f);
+        if (premultiplied) unpremultiply(values, nch, image.alpha_channel);
         // Colour over [min(0, lo), max(1, hi)] of the colour samples; alpha over [0, 1] (clamped),
         // so that opaque stays opaque whatever the colour range.
         double lo = 0.0, hi = 1.0;
@@ -179,11 +194,11 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     } else if (is8) {
         std::vector<std::uint8_t> bytes;
         read_pixels(*input, path, OIIO::TypeDesc::UINT8, bytes);
-        if (premultiplied) unpremultiply(bytes, nch, image.alpha_channel, std::uint8_t{255});
+        if (premultiplied) unpremultiply(bytes, nch, image.alpha_channel);
         samples.assign(bytes.begin(), bytes.end());
     } else {
         read_pixels(*input, path, OIIO::TypeDesc::UINT16, samples);
-        if (premultiplied) unpremultiply(samples, nch, image.alpha_channel, std::uint16_t{65535});
+        if (premultiplied) unpremultiply(samples, nch, image.alpha_channel);
     }
     // Some readers (JPEG, TIFF) fill the rows of a truncated file and still report success,
     // leaving the reason as a pending error: a damaged image, not a short one.
@@ -193,7 +208,7 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
 
 void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-               double float_hi, bool from_float) {
+               double float_hi, bool from_float, bool last_is_alpha) {
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
     const bool is_float_format = std::string(output->format_name()) == "openexr";
@@ -206,8 +221,8 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     OIIO::TypeDesc type = is_float_format ? OIIO::TypeDesc::HALF
                                           : (bit_depth == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
     OIIO::ImageSpec spec(int(width), int(height), channels, type);
-    if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
-    if (channels == 2) spec.channelnames = {"Y", "A"};
+    if (last_is_alpha) spec.alpha_channel = channels - 1;
+    if (last_is_alpha && channels == 2) spec.channelnames = {"Y", "A"};
     // Samples are straight (not premultiplied); OpenEXR stores associated alpha by definition, so
     // for it the colour is premultiplied below instead.
     if (!is_float_format) spec.attribute("oiio:UnassociatedAlpha", 1);
@@ -222,10 +237,10 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
         std::vector<float> values(samples.size());
         for (std::size_t i = 0; i < samples.size(); ++i) {
             const double unit = samples[i] / double(max_value);
-            const bool is_alpha = (channels == 2 || channels == 4) && (i % channels) == std::size_t(channels - 1);
+            const bool is_alpha = last_is_alpha && (i % channels) == std::size_t(channels - 1);
             values[i] = float(from_float && !is_alpha ? float_lo + unit * (float_hi - float_lo) : unit);
         }
-        if (channels == 2 || channels == 4)
+        if (last_is_alpha)
             for (std::size_t p = 0; p < values.size(); p += std::size_t(channels))
                 for (int c = 0; c + 1 < channels; ++c) values[p + std::size_t(c)] *= values[p + std::size_t(channels - 1)];
         ok = output->write_image(OIIO::TypeDesc::FLOAT, values.data());

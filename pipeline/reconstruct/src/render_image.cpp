@@ -28,7 +28,8 @@ StagedFile stage_document_image(const std::string& path, const Document& doc, co
         lo = doc.meta["input"]["float_range"][0].get<double>();
         hi = doc.meta["input"]["float_range"][1].get<double>();
     }
-    return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float);
+    return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float,
+                       channels == 2 || channels == 4);
 }
 
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {

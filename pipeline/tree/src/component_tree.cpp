@@ -155,21 +155,18 @@ public:
         }
         entries_[std::size_t(top) * kChunk + fill++] = entry;
     }
-    bool empty() const {
-        for (std::uint64_t s : summary_)
-            if (s != 0) return false;
-        return true;
-    }
-    // Pops an entry of the lowest key (call only when not empty). `following`: the entry below
-    // it in its stack, likely the one popped next (to prefetch its pixel), or the popped one.
-    std::uint32_t pop_lowest(std::uint32_t& following) {
+    // Pops an entry of the lowest key into `entry`; false when the queue is empty (no key bit
+    // set: no element counter to keep). `following`: the entry below it in its stack, likely the
+    // one popped next (to prefetch its pixel), or the popped one.
+    bool pop_lowest(std::uint32_t& entry, std::uint32_t& following) {
         std::size_t s = 0;
-        while (summary_[s] == 0) ++s;
+        while (s < summary_.size() && summary_[s] == 0) ++s;
+        if (s == summary_.size()) return false;
         const std::size_t word = s * 64 + std::size_t(__builtin_ctzll(summary_[s]));
         const std::size_t key = word * 64 + std::size_t(__builtin_ctzll(words_[word]));
         const std::uint32_t top = top_[key];
         const std::uint32_t fill = --fill_[key];
-        const std::uint32_t entry = entries_[std::size_t(top) * kChunk + fill];
+        entry = entries_[std::size_t(top) * kChunk + fill];
         following = entry;
         if (fill != 0) {
             following = entries_[std::size_t(top) * kChunk + fill - 1];
@@ -185,7 +182,7 @@ public:
                 if (words_[word] == 0) summary_[s] &= ~(1ull << (word & 63));
             }
         }
-        return entry;
+        return true;
     }
 
 private:
@@ -359,9 +356,8 @@ Flooded flood(const std::uint16_t* levels, bool invert, std::uint32_t width, std
             top.perimeter += (int(a > kp) - int(a < kp)) + (int(b > kp) - int(b < kp)) +
                              (int(c > kp) - int(c < kp)) + (int(d > kp) - int(d < kp));
         }
-        if (queue.empty()) break;
-        std::uint32_t following = 0;
-        const std::uint32_t entry = queue.pop_lowest(following);
+        std::uint32_t entry = 0, following = 0;
+        if (!queue.pop_lowest(entry, following)) break;
         {
             const std::uint32_t f = following & kPixelMask;
             __builtin_prefetch(pkey.data() + f - pw, 1);

@@ -39,7 +39,7 @@ Document build_tree_document(const PlaneImage& image, const TreeParams& params, 
         if (params.min_area > 0) {
             // A node of exactly F of the image stays: F * N within rounding of a whole number is it.
             double threshold = params.min_area * double(pixels);
-            if (std::fabs(threshold - std::nearbyint(threshold)) <= 1e-9 * threshold) threshold = std::nearbyint(threshold);
+            if (std::fabs(threshold - std::nearbyint(threshold)) <= 1e-12 * threshold) threshold = std::nearbyint(threshold);
             for (std::size_t i = 1; i < n; ++i)
                 if (double(tree.nodes.area[i]) < threshold) keep[i] = 0, simplify = true;
         }

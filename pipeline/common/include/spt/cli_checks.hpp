@@ -18,30 +18,23 @@ inline bool finite_number(const std::string& text, double& v) {
     v = std::strtod(text.c_str(), &end);
     return end != text.c_str() && *end == '\0' && std::isfinite(v);
 }
-inline CLI::Validator number_at_least(double lowest, bool strictly, const char* name) {
+// A finite number that `fits` accepts; else "must be <wanted> (got TEXT)".
+template <class Fits>
+CLI::Validator finite_number_check(Fits fits, const std::string& wanted, const char* name) {
     return CLI::Validator(
         [=](std::string& text) -> std::string {
             double v = 0;
-            const bool ok = finite_number(text, v) && (strictly ? v > lowest : v >= lowest);
-            return ok ? std::string() : "must be a finite number " + std::string(strictly ? "> " : ">= ") +
-                                            std::to_string(int(lowest)) + " (got " + text + ")";
+            return finite_number(text, v) && fits(v) ? std::string() : "must be " + wanted + " (got " + text + ")";
         },
         name);
 }
-inline const CLI::Validator kNonNegative = number_at_least(0, false, "NONNEGATIVE");
-inline const CLI::Validator kPositive = number_at_least(0, true, "POSITIVE");
-inline const CLI::Validator kFinite(
-    [](std::string& text) -> std::string {
-        double v = 0;
-        return finite_number(text, v) ? std::string() : "must be a finite number (got " + text + ")";
-    },
-    "FINITE");
-inline const CLI::Validator kFraction(
-    [](std::string& text) -> std::string {
-        double v = 0;
-        return finite_number(text, v) && v >= 0 && v <= 1 ? std::string() : "must be a number from 0 to 1 (got " + text + ")";
-    },
-    "[0, 1]");
+inline const CLI::Validator kNonNegative =
+    finite_number_check([](double v) { return v >= 0; }, "a finite number >= 0", "NONNEGATIVE");
+inline const CLI::Validator kPositive =
+    finite_number_check([](double v) { return v > 0; }, "a finite number > 0", "POSITIVE");
+inline const CLI::Validator kFinite = finite_number_check([](double) { return true; }, "a finite number", "FINITE");
+inline const CLI::Validator kFraction =
+    finite_number_check([](double v) { return v >= 0 && v <= 1; }, "a number from 0 to 1", "[0, 1]");
 
 // Decimal digits that fit 64 unsigned bits (CLI11 would clamp 2^64 and wrap -1 to 2^64 - 1).
 inline const CLI::Validator kUnsigned64(
