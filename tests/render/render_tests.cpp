@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -235,6 +236,46 @@ TEST(Rasterize, RandomSplinesAllDegrees) {
     std::size_t total = 0;
     for (int n = 0; n < nodes; ++n) total += expect_matches_naive(sp, static_cast<std::uint32_t>(n), 80, 70);
     EXPECT_GT(total, 1000u);
+}
+
+// node_shape_extent (the edit selector `inside` uses it) is the bbox of rasterize_node's pixels,
+// on shapes inside, across and outside an 80x70 image, with negative radii among them.
+TEST(Rasterize, ShapeExtentIsTheRasterizedBoundingBox) {
+    std::mt19937 rng(43);
+    std::uniform_real_distribution<float> u(-40.f, 120.f);
+    Splines sp;
+    const int nodes = 400;
+    for (int n = 0; n < nodes; ++n) {
+        begin_node(sp);
+        for (int s = 0; s < 1 + n % 3; ++s) {
+            const int d = (n + s) % 4;
+            add_spline(sp, d, test::random_cps(rng, d, u(rng), u(rng), 20.f, -2.f, 10.f));
+        }
+    }
+    int empty = 0, clipped = 0;
+    RasterScratch scratch;
+    NodeMask mask;
+    for (std::uint32_t n = 0; n < nodes; ++n) {
+        rasterize_node(sp, n, 80, 70, scratch, mask);
+        const PixelRect e = node_shape_extent(sp, n, 80, 70);
+        // With a limit it may stop early, but says the same about containment.
+        const PixelRect limit{20, 15, 60, 50};
+        auto inside = [&](const PixelRect& r) {
+            return !r.empty() && r.x0 >= limit.x0 && r.y0 >= limit.y0 && r.x1 <= limit.x1 && r.y1 <= limit.y1;
+        };
+        EXPECT_EQ(inside(node_shape_extent(sp, n, 80, 70, &limit)), inside(e)) << n;
+        if (mask.width == 0) {
+            EXPECT_TRUE(e.empty()) << n;
+            ++empty;
+            continue;
+        }
+        EXPECT_EQ((std::array{e.x0, e.y0, e.x1, e.y1}),
+                  (std::array{mask.x0, mask.y0, mask.x0 + mask.width, mask.y0 + mask.height}))
+            << "node " << n;
+        clipped += e.x0 == 0 || e.y0 == 0 || e.x1 == 80 || e.y1 == 70;
+    }
+    EXPECT_GT(empty, 5);
+    EXPECT_GT(clipped, 50);
 }
 
 TEST(Rasterize, NodeWithoutSplinesIsEmpty) {

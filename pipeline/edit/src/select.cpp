@@ -142,14 +142,18 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
         }
         case SelectorKind::Inside: {
             // The control points bound the shape from outside: a bound inside the rectangle
-            // settles it, and so does a bound that misses it. In between, the covered pixels
-            // themselves (clipped to the image, as rendered) decide.
+            // settles it, and so does a bound that misses it. In between, the extent of the
+            // covered pixels themselves (clipped to the image, as rendered) decides.
             auto within = [&](double x0, double y0, double x1, double y1) {
                 return std::ceil(x0) >= s.rect[0] && std::ceil(y0) >= s.rect[1] && std::floor(x1) <= s.rect[2] &&
                        std::floor(y1) <= s.rect[3];
             };
-            RasterScratch scratch;
-            NodeMask shape;
+            // The rectangle's pixels (inclusive bounds) as a half-open pixel rect, clamped so that
+            // it converts to int; beyond the image's edge the clamp changes no answer.
+            auto to_pixel = [&](double v, double limit) { return int(std::clamp(v, -1.0, limit + 1.0)); };
+            const PixelRect limit{to_pixel(std::ceil(s.rect[0]), doc.width), to_pixel(std::ceil(s.rect[1]), doc.height),
+                                  to_pixel(std::floor(s.rect[2]) + 1, doc.width),
+                                  to_pixel(std::floor(s.rect[3]) + 1, doc.height)};
             for (std::uint32_t i = 0; i < n; ++i) {
                 const Extent e = shape_extent(ch, i);
                 if (e.empty) continue;
@@ -160,9 +164,8 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
                 const bool misses = std::floor(e.x1) < s.rect[0] || std::floor(e.y1) < s.rect[1] ||
                                     std::ceil(e.x0) > s.rect[2] || std::ceil(e.y0) > s.rect[3];
                 if (misses || !ch.has_splines) continue;  // without splines the extent is the CC's bbox
-                rasterize_node(ch.splines, i, int(doc.width), int(doc.height), scratch, shape, kDefaultSampleSpacing);
-                mask[i] = shape.width > 0 &&
-                          within(shape.x0, shape.y0, shape.x0 + shape.width - 1, shape.y0 + shape.height - 1);
+                const PixelRect shape = node_shape_extent(ch.splines, i, int(doc.width), int(doc.height), &limit);
+                mask[i] = !shape.empty() && within(shape.x0, shape.y0, shape.x1 - 1, shape.y1 - 1);
             }
             break;
         }

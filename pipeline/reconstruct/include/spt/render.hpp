@@ -122,6 +122,13 @@ PixelRect node_bbox(const Splines& splines, std::uint32_t node, int image_w, int
 void update_bbox_cache(NodeBBoxCache& cache, const Splines& splines, std::uint32_t node,
                        int image_w, int image_h);
 
+// The exact bounding box of the pixels rasterize_node covers (clipped to the image; empty when
+// it covers none), in O(samples) without rasterizing: a disc's widest row is the one nearest its
+// centre, and so is its tallest column. Sampling stops, spline by spline, once the box reaches
+// past `limit` (when given): for a containment test the rest does not matter.
+PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, int image_w, int image_h,
+                            const PixelRect* limit = nullptr, double max_spacing_px = kDefaultSampleSpacing);
+
 // Painter's algorithm: every pixel starts at the root level; every kept node except the root
 // is painted with its level in ascending level order (Max) / descending (Min), ties by node
 // index. Computed as "extreme level over covering nodes" (identical result), parallel over
