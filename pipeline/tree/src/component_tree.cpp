@@ -198,8 +198,8 @@ private:
 
 // Per node in creation order (numbered from 1), the attributes of its full CC; the bbox in
 // padded coordinates with x1, y1 the largest coordinate inside. Few arrays, each on huge pages
-// (the nodes are visited in random order afterwards; each array wastes at most one partly
-// written huge page).
+// (written as nodes close, at ids scattered over the recent ones; each array wastes at most one
+// partly written huge page).
 struct Size {
     std::uint32_t area, perimeter;
 };
