@@ -349,6 +349,28 @@ class StageOptionsAndImages(Workdir):
         with open(thin, "wb") as f:
             f.write(b"P5\n1 %d\n255\n" % h)  # the header only: decoding would fail, later
         self.refused(["tree", thin, "-o", self.path("t.spt")], 65, "thin.pgm: 1x89478484 pixels is too large for the tree builder")
+        # A tiled TIFF whose header claims 16384x16384 (2 GiB of samples) over one real tile:
+        # read a row of tiles at a time, it fails on the first without reserving the image.
+        try:
+            import resource
+            import struct
+            import tifffile
+        except ImportError:
+            self.skipTest("tifffile not installed")
+        tiled = self.path("tiled.tif")
+        tifffile.imwrite(tiled, np.zeros((256, 256, 4), np.uint16), tile=(256, 256), photometric="rgb",
+                         extrasamples=["unassalpha"], compression="zlib")
+        with tifffile.TiffFile(tiled) as t:
+            offsets = [t.pages[0].tags[n].valueoffset for n in ("ImageWidth", "ImageLength")]
+        with open(tiled, "rb") as f:
+            data = bytearray(f.read())
+        for at in offsets:
+            struct.pack_into("<I", data, at, 16384)
+        with open(tiled, "wb") as f:
+            f.write(data)
+        self.refused(["tree", tiled, "-o", self.path("t.spt")], 65, "tiled.tif")
+        peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        self.assertLess(peak_kib, 1 << 20, "a child process reached 1 GiB")
 
     def test_interval_past_the_level_range_and_exact_area_fractions(self):
         img = np.full((4, 4), 10, np.uint8)
