@@ -686,8 +686,6 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
                 } catch (const Error& e) {
                     r.bad(e.what());
                 }
-                if (!std::all_of(q.begin(), q.end(), [](std::int32_t v) { return v >= -kCpMaxAbs && v <= kCpMaxAbs; }))
-                    r.bad("a packed control-point value is beyond +-(2^23 - 1)");
                 s.x.resize(cps);
                 s.y.resize(cps);
                 s.r.resize(cps);
@@ -737,9 +735,9 @@ std::vector<std::uint8_t> read_all(const std::string& path, bool container) {
             fail(kExitIo, shown + ": read error: " + std::strerror(err));
         }
         if (n == 0) break;
-        const bool had_signature = data.size() >= sizeof kSignature;
+        const bool signature_checked = data.size() >= sizeof kSignature;
         data.insert(data.end(), buf, buf + n);
-        if (container && !had_signature && data.size() >= sizeof kSignature &&
+        if (container && !signature_checked && data.size() >= sizeof kSignature &&
             std::memcmp(data.data(), kSignature, sizeof kSignature) != 0) {
             if (!is_stdin) ::close(fd);
             fail(kExitData, shown + ": header: bad signature (not a .spt file, or damaged in transfer)");

@@ -235,12 +235,16 @@ CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads) {
 }
 
 std::vector<std::int32_t> decode_cp(CpCoder coder, std::span<const std::uint8_t> bytes, std::size_t count) {
+    std::vector<std::int32_t> xyr;
     switch (coder) {
-        case CpCoder::DeltaZstd: return decode_cp_delta_zstd(bytes, count);
+        case CpCoder::DeltaZstd: xyr = decode_cp_delta_zstd(bytes, count); break;
         case CpCoder::DracoInt:
-        case CpCoder::DracoQuantized: return decode_cp_draco(bytes, count);
+        case CpCoder::DracoQuantized: xyr = decode_cp_draco(bytes, count); break;
+        default: bad("unknown control-point coder");
     }
-    bad("unknown control-point coder");
+    // Every coder's values must be what a writer may write (SPEC section 6).
+    if (!in_exact_range(xyr)) bad("a packed control-point value is beyond +-(2^23 - 1)");
+    return xyr;
 }
 
 nlohmann::json codec_versions() {

@@ -50,6 +50,7 @@ struct CpEncoded {
     std::vector<std::uint8_t> bytes;
 };
 CpEncoded encode_cp_best(std::span<const std::int32_t> xyr, int threads = 0);
+// Throws spt::Error(kExitData) on a damaged stream or a value beyond +-kCpMaxAbs.
 std::vector<std::int32_t> decode_cp(CpCoder coder, std::span<const std::uint8_t> bytes, std::size_t count);
 
 // {"draco": "1.5.5", "zstd": "1.5.4", "xxhash": "0.8.1", "format": "1.0"} for META provenance.
