@@ -304,6 +304,14 @@ class StageOptionsAndImages(Workdir):
                         "-d", "float", "-o", rgbz], check=True)
         self.refused(["tree", rgbz, "-o", self.path("z.spt")], 65, "rgbz.exr: 4 channels (R,G,B,Z) and none is alpha",
                      self.path("z.spt"))
+        # Two unmarked samples (a TIFF extra sample of unspecified meaning, an EXR with R and G)
+        # are refused too: taking the second for alpha divided the first by it.
+        for ext in ("tif", "exr"):
+            rg = self.path("rg." + ext)
+            subprocess.run([oiiotool, "--pattern", "noise", "8x8", "2", "-d", "uint8" if ext == "tif" else "half",
+                            "-o", rg], check=True)
+            self.refused(["tree", rg, "-o", self.path("rg.spt")], 65, f"rg.{ext}: 2 channels (R,G) and none is alpha",
+                         self.path("rg.spt"))
 
     def test_straight_alpha_formats_stay_exact(self):
         # Formats whose readers return straight colour are not divided by alpha; OpenImageIO's GIF

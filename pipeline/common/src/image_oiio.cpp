@@ -138,13 +138,14 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     image.alpha_channel = -1;
     if (has_alpha) {
         // Two or four channels are gray or RGB with alpha. The channel the reader marks is alpha;
-        // otherwise the last one, unless its name says it is something else (a depth "Z", an
-        // unspecified TIFF extra sample "channel3"): OpenImageIO's readers leave the mark off or
-        // out of range for some formats (gray+alpha TGA, GIF) but name such channels "A" or by
-        // their default names (R, G, B, A).
+        // otherwise the last one if it is named alpha. OpenImageIO's TGA and GIF readers leave the
+        // mark off for gray+alpha and name the channels by their defaults (R, G), so there a
+        // second channel "G" is alpha too; elsewhere "G" is a plain second sample (an unspecified
+        // TIFF extra sample, an EXR with R and G), like a depth "Z" or "channel3", and refused.
         const std::string last = spec.channelnames.size() == std::size_t(nch) ? spec.channelnames.back() : "";
+        const std::string format = input->format_name();
         const bool alpha_name = last == "A" || last == "a" || last == "Alpha" || last == "alpha" ||
-                                (nch == 2 && last == "G");
+                                (nch == 2 && last == "G" && (format == "targa" || format == "gif"));
         if (spec.alpha_channel >= 0 && spec.alpha_channel < nch)
             image.alpha_channel = spec.alpha_channel;
         else if (alpha_name)
