@@ -770,7 +770,7 @@ StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> byt
     const OutputPlace place = output_place(path);
     const fs::path& target = place.target;
     const fs::path& dir = place.temp_folder;
-    const fs::path tmp = dir / temp_file_name(target.filename().string(), ".tmp." + std::to_string(::getpid()));
+    const fs::path tmp = dir / temp_file_name(target.filename().string(), ".tmp" + unique_temp_suffix());
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) fail(kExitCantCreate, path + ": cannot create " + tmp.string() + ": " + std::strerror(errno));
     auto abandon = [&](int code, const std::string& what) {

@@ -486,6 +486,37 @@ class HistoryAndDeterminism(EditCase):
         self.assertEqual(piped, outs[0])
 
 
+class OutputFiles(EditCase):
+    """The container and the image of one edit are committed together: a failure leaves the files
+    that were there before, an input edited in place included."""
+
+    def test_unwritable_image_keeps_the_old_files(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [2, 0]}))
+        before = open(spt, "rb").read()
+        folder = self.path("view.png")
+        os.mkdir(folder)
+        for out in (spt, self.path("old.spt")):
+            if out != spt:
+                with open(out, "wb") as f:
+                    f.write(b"OLD")
+            kept = open(out, "rb").read()
+            r = st("edit", spt, s, "-o", out, "--render", folder, check=False)
+            self.assertEqual(r.returncode, 73, r.stderr)
+            self.assertIn("view.png: is a folder", r.stderr.decode())
+            self.assertEqual(open(out, "rb").read(), kept)
+        self.assertEqual(open(spt, "rb").read(), before)
+        self.assertEqual(glob.glob(self.path(".*")), [])
+
+    def test_container_and_image_on_one_file_is_a_usage_error(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [2, 0]}))
+        r = st("edit", spt, s, "-o", self.path("both.png"), "--render", f"{self.dir}/./both.png", check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+        self.assertIn("-o and --render name the same file", r.stderr.decode())
+        self.assertFalse(os.path.exists(self.path("both.png")))
+
+
 class Colour(EditCase):
     """Translating a region of an RGB image moves luma and chroma together: no false colours."""
 
@@ -650,7 +681,8 @@ class Batch(EditCase):
                           (f"{spt}\ta.spt\tb.png\tc", "4 fields"),
                           (f"-\t{self.path('x.spt')}", "'-'"),
                           (f"\t{self.path('x.spt')}", "empty INPUT"),
-                          (f"{spt}\t{self.path('x.png')}\t{self.path('x.png')}", "same path")]:
+                          (f"{spt}\t{self.path('x.png')}\t{self.path('x.png')}", "same file"),
+                          (f"{spt}\t{self.path('x.png')}\t{self.dir}/./x.png", "same file")]:
             lst = self.write_list([good, "# comment", bad, good])
             r = st("edit", "--batch", lst, s, check=False)
             err = r.stderr.decode()
@@ -659,6 +691,19 @@ class Batch(EditCase):
             self.assertIn(f"{lst}:3: ", err)
             self.assertIn(what, err)
             self.assertEqual(sorted(os.listdir(self.dir)), ["in.png", "in.spt", "jobs list.txt", "script1.json"])
+
+    def test_jobs_writing_one_output_end_as_the_last_one(self):
+        # Two jobs of one process staged the same temporary and swapped their bytes (-j2).
+        first, second = self.encode(disc_image(cx=40, r=15), "first"), self.encode(nested_image(), "second")
+        s = self.write_script(script({"op": "translate", "by": [2, 0]}))
+        out = self.path("out.spt")
+        lst = self.write_list([f"{first}\t{out}\t{self.path('a.png')}", f"{second}\t{out}"])
+        r = st("edit", "--batch", lst, s, "-j2", check=False)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        alone = self.path("alone.spt")
+        st("edit", second, s, "-o", alone)
+        self.assertEqual(self.read(out), self.read(alone))
+        self.assertEqual(self.leftovers(), [])
 
     def test_missing_list_and_bad_arguments(self):
         spt = self.encode(disc_image())

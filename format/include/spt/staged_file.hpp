@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <functional>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "spt/errors.hpp"
 
@@ -76,6 +78,28 @@ inline std::string temp_file_name(const std::string& name, const std::string& su
     return out;
 }
 
+// A suffix no other temporary of this machine's live processes has: the process id and a
+// counter, so that two jobs of one process writing the same target (edit --batch) never share
+// a temporary.
+inline std::string unique_temp_suffix() {
+    static std::atomic<unsigned long> counter{0};
+    std::string out = ".";
+    out += std::to_string(::getpid());
+    out += ".";
+    out += std::to_string(counter.fetch_add(1, std::memory_order_relaxed));
+    return out;
+}
+
+// Same file (hard links included), or the same path where they do not exist yet; unsure counts
+// as the same.
+inline bool same_file(const std::string& a, const std::string& b) {
+    namespace fs = std::filesystem;
+    std::error_code ea, eb, ee;
+    const fs::path ca = fs::weakly_canonical(fs::absolute(a, ea), ea);
+    const fs::path cb = fs::weakly_canonical(fs::absolute(b, eb), eb);
+    return ea || eb || ca == cb || fs::equivalent(a, b, ee);
+}
+
 // Writes all `size` bytes to fd (retrying short and interrupted writes); false on an error.
 inline bool write_all(int fd, const void* data, std::size_t size) {
     const char* p = static_cast<const char*>(data);
@@ -135,5 +159,55 @@ inline void commit_staged(const StagedFile& file) {
 }
 
 inline void discard_staged(const StagedFile& file) noexcept { ::unlink(file.temp.c_str()); }
+
+// Commits several staged files as one: all of them end up in place, or none, and then the files
+// that were at their targets before are back as they were (an input edited in place included).
+// Targets that cannot take a file (a folder) or that name one file twice are refused before
+// anything moves; a file already at a target is kept under a hard link until every rename has
+// succeeded. On failure every temporary is removed.
+inline void commit_together(const std::vector<StagedFile>& staged) {
+    namespace fs = std::filesystem;
+    std::vector<std::string> backups(staged.size());
+    auto drop_backups = [&] {
+        for (const std::string& b : backups)
+            if (!b.empty()) ::unlink(b.c_str());
+    };
+    try {
+        for (std::size_t i = 0; i < staged.size(); ++i) {
+            const StagedFile& f = staged[i];
+            if (f.through) continue;
+            std::error_code ec;
+            if (fs::is_directory(f.target, ec)) fail(kExitCantCreate, f.target + ": is a folder");
+            for (std::size_t j = 0; j < i; ++j)
+                if (same_file(f.target, staged[j].target))
+                    fail(kExitUsage, f.target + ": two outputs of one job name this file");
+            if (!fs::exists(fs::symlink_status(f.target, ec))) continue;
+            const std::string backup = f.temp + ".old";
+            if (::link(f.target.c_str(), backup.c_str()) != 0)
+                fail(kExitCantCreate, f.target + ": cannot keep the old file while writing: " + std::strerror(errno));
+            backups[i] = backup;
+        }
+    } catch (...) {
+        drop_backups();
+        for (const StagedFile& f : staged) discard_staged(f);
+        throw;
+    }
+    std::size_t placed = 0;
+    try {
+        for (; placed < staged.size(); ++placed) commit_staged(staged[placed]);
+    } catch (...) {
+        for (std::size_t i = 0; i < placed; ++i) {
+            if (staged[i].through) continue;  // a device written through cannot be taken back
+            if (!backups[i].empty() && std::rename(backups[i].c_str(), staged[i].target.c_str()) == 0)
+                backups[i].clear();
+            else
+                ::unlink(staged[i].target.c_str());
+        }
+        for (std::size_t i = placed + 1; i < staged.size(); ++i) discard_staged(staged[i]);
+        drop_backups();
+        throw;
+    }
+    drop_backups();
+}
 
 }  // namespace spt

@@ -150,7 +150,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     // Keep the extension last: OIIO picks the writer from it. (Appending piecewise avoids a
     // GCC 12 false -Wrestrict on chained string concatenation.)
     std::string suffix = ".tmp";
-    suffix += std::to_string(::getpid());
+    suffix += unique_temp_suffix();
     suffix += target.extension().string();
     const fs::path temp = place.temp_folder / temp_file_name(target.stem().string(), suffix);
     try {

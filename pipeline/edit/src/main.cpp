@@ -1,7 +1,6 @@
 // splinetree-edit IN.spt SCRIPT.json [SCRIPT.json ...] -o OUT.spt: applies edit scripts in
 // order, records each in EDIT, optionally renders the result.
 // splinetree-edit --batch LIST SCRIPT.json [...]: the same for every job of LIST, in one process.
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -59,20 +58,6 @@ struct BatchOptions {
     bool report = false, timing = false;
 };
 
-// Moves a job's staged files into place; if one cannot be, the ones already placed are
-// removed, so a job leaves all of its files or none.
-void commit_all(const std::vector<spt::StagedFile>& staged) {
-    std::size_t placed = 0;
-    try {
-        for (; placed < staged.size(); ++placed) spt::commit_staged(staged[placed]);
-    } catch (...) {
-        for (std::size_t i = 0; i < placed; ++i)
-            if (!staged[i].through) ::unlink(staged[i].target.c_str());  // (never a device written through)
-        for (std::size_t i = placed + 1; i < staged.size(); ++i) spt::discard_staged(staged[i]);
-        throw;
-    }
-}
-
 // A job up to its rendered image: read, edit, the container staged, the render. Returns the
 // rest (stage the image, commit every file, the timing line), which the batch runs while the
 // next job is read and edited. Every file is staged before any is committed, so a failure at
@@ -118,7 +103,7 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
                 if (planes) staged->push_back(spt::stage_document_image(job.image, *doc, *planes));
                 const double image_ms = ms_since(start);
                 start = Clock::now();
-                commit_all(*staged);
+                spt::commit_together(*staged);
                 staged->clear();
                 const double commit_ms = ms_since(start);
                 if (o.timing)
@@ -136,14 +121,7 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
     }
 }
 
-// Same file (hard links included), or the same path where they do not exist yet; unsure counts
-// as the same.
-bool same_file(const std::string& a, const std::string& b) {
-    std::error_code ea, eb, ee;
-    const auto ca = std::filesystem::weakly_canonical(std::filesystem::absolute(a), ea);
-    const auto cb = std::filesystem::weakly_canonical(std::filesystem::absolute(b), eb);
-    return ea || eb || ca == cb || std::filesystem::equivalent(a, b, ee);
-}
+using spt::same_file;
 
 // The whole batch: the list and the scripts are read and checked first (a bad line is a usage
 // error before any job runs); then each job runs, a failing one reported on one line while the
@@ -259,6 +237,8 @@ int main(int argc, char** argv) {
                 return;
             }
             if (output.empty() && render_path.empty()) spt::fail(spt::kExitUsage, "nothing to write: give -o OUT.spt and/or --render IMAGE");
+            if (!output.empty() && !render_path.empty() && output != "-" && same_file(output, render_path))
+                spt::fail(spt::kExitUsage, output + ": -o and --render name the same file");
             auto start = Clock::now();
             // Every script is read and checked before the container is touched.
             std::vector<spt::edit::Script> parsed;
@@ -306,7 +286,7 @@ int main(int argc, char** argv) {
                 for (const auto& f : staged) spt::discard_staged(f);
                 throw;
             }
-            commit_all(staged);
+            spt::commit_together(staged);
             if (timing)
                 std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
                                             {"write_image", image_ms}}.dump() << "\n";
