@@ -551,6 +551,35 @@ class Colour(EditCase):
         self.assertLess(np.abs(together[40, 95].astype(int) - self.COLOURS[1]).max(), 25)
         self.assertLess(np.abs(together[40, 35].astype(int) - self.COLOURS[0]).max(), 25)
 
+    def test_perturb_moves_coincident_points_alike_in_every_channel(self):
+        # A square whose skeleton is the same in Y, Cb and Cr: each channel draws its own node ids,
+        # and the draws were keyed by them, so the square's three copies came apart (ghosting).
+        img = np.full((96, 112, 3), 100, np.uint8)
+        img[30:60, 30:70] = (255, 150, 255)
+        img[70:90, 10:100] = 150  # grey: a node of Y only, numbered before the square there
+        src = self.path("square.png")
+        io.imsave(src, img, check_contrast=False)
+        spt = self.path("square.spt")
+        st("encode", src, "-o", spt, "-q")
+        perturb = {"op": "perturb", "seed": 5, "centre": "image", "displacement": [-4, 4], "rotation": [0, 0],
+                   "scale": [1, 1], "radius_scale": [1, 1], "sigma_factor": 0.1667, "clamp": True}
+
+        def points(path):
+            out = []
+            for channel in ("Y", "Cb", "Cr"):
+                node = json.loads(st("locate", path, "50", "45", "--channel", channel, "--json").stdout)["chain"][0]["node"]
+                info = json.loads(st("inspect", path, "--node", str(node), "--channel", channel, "--json").stdout)
+                out.append([p for spline in info["splines"] for p in spline["control_points"]])
+            return out
+
+        before = points(spt)
+        self.assertEqual(before[0], before[1])
+        self.assertEqual(before[0], before[2])
+        after = points(self.edit(spt, script(perturb)))
+        self.assertNotEqual(after[0], before[0])
+        self.assertEqual(after[0], after[1])
+        self.assertEqual(after[0], after[2])
+
 
 class Batch(EditCase):
     """`edit --batch LIST`: many jobs in one process, each the same bytes as a single run; a

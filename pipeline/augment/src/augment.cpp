@@ -206,9 +206,10 @@ void perturb_splines(Splines& s, std::size_t node_count, std::span<const std::ui
             ncx = sx / double(e - b);
             ncy = sy / double(e - b);
         }
-        const std::uint64_t node_key = mix_key(base_key, n);
         for (std::size_t i = b; i < e; ++i) {
-            const std::uint64_t key = mix_key(node_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
+            // Keyed by the point alone, not its node: one object has other node ids in other
+            // channels (and often in its parent), and coincident points must move alike.
+            const std::uint64_t key = mix_key(base_key, (float_bits(s.x[i]) << 32) | float_bits(s.y[i]));
             const double x0 = s.x[i], y0 = s.y[i];
             auto z = [&](std::uint64_t tag) {
                 if (!coherent) return standard_normal(mix_key(key, tag));
