@@ -352,6 +352,16 @@ class Selectors(EditCase):
             self.assertEqual(selected({"inside": rect}), 1, f"node {node} in {rect}")
             self.assertEqual(selected({"inside": [rect[0] + 1, rect[1], rect[2], rect[3]]}), 0, f"node {node}")
 
+    def test_inside_finds_shapes_moved_off_the_image(self):
+        # Parking a shape off the image and bringing it back by a rectangle there is the identity
+        # (rearrange_coins.json does this); off the image the clipped extent was empty.
+        spt = self.encode(data.coins()[0:128, 128:256])
+        park = self.edit(spt, script({"op": "translate", "nodes": {"inside": [60, 20, 110, 75]}, "by": [1000, 0]},
+                                     {"op": "translate", "nodes": {"inside": [1060, 20, 1110, 75]}, "by": [-1000, 0]}),
+                         "--report")
+        before = self.render(spt)
+        np.testing.assert_array_equal(self.render(park), before)
+
     def test_pixel_selector_agrees_with_the_pixel_map(self):
         # A lossless container answers from its pixel map; after a no-op geometric edit the map
         # is gone and the answer comes from the splines: both must name the same node.

@@ -143,7 +143,8 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
         case SelectorKind::Inside: {
             // The control points bound the shape from outside: a bound inside the rectangle
             // settles it, and so does a bound that misses it. In between, the extent of the
-            // covered pixels themselves (clipped to the image, as rendered) decides.
+            // covered pixels themselves (clipped to the image, as rendered; a shape wholly off the
+            // image by its own extent) decides.
             auto within = [&](double x0, double y0, double x1, double y1) {
                 return std::ceil(x0) >= s.rect[0] && std::ceil(y0) >= s.rect[1] && std::floor(x1) <= s.rect[2] &&
                        std::floor(y1) <= s.rect[3];
@@ -164,7 +165,15 @@ std::vector<std::uint8_t> select_nodes(const Document& doc, const Channel& ch, c
                 const bool misses = std::floor(e.x1) < s.rect[0] || std::floor(e.y1) < s.rect[1] ||
                                     std::ceil(e.x0) > s.rect[2] || std::ceil(e.y0) > s.rect[3];
                 if (misses || !ch.has_splines) continue;  // without splines the extent is the CC's bbox
-                const PixelRect shape = node_shape_extent(ch.splines, i, int(doc.width), int(doc.height), &limit);
+                PixelRect shape = node_shape_extent(ch.splines, i, int(doc.width), int(doc.height), &limit);
+                if (shape.empty()) {
+                    // Wholly off the image (moved there, e.g. to be brought back later): its own
+                    // extent, within the control-point bound.
+                    auto pixel = [](double v) { return int(std::clamp(v, -1073741824.0, 1073741824.0)); };
+                    const PixelRect around{pixel(std::floor(e.x0)), pixel(std::floor(e.y0)), pixel(std::ceil(e.x1) + 1),
+                                           pixel(std::ceil(e.y1) + 1)};
+                    shape = node_shape_extent(ch.splines, i, around);
+                }
                 mask[i] = !shape.empty() && within(shape.x0, shape.y0, shape.x1 - 1, shape.y1 - 1);
             }
             break;

@@ -84,11 +84,15 @@ void naive_rasterize_node(const Splines& splines, std::uint32_t node, int image_
 PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, int image_w, int image_h,
                             const PixelRect* limit, double max_spacing_px) {
     check_image(image_w, image_h);
+    return node_shape_extent(splines, node, PixelRect{0, 0, image_w, image_h}, limit, max_spacing_px);
+}
+
+PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, const PixelRect& image,
+                            const PixelRect* limit, double max_spacing_px) {
     detail::check_node(splines, node);
-    const PixelRect image{0, 0, image_w, image_h};
     if (image.empty()) return {};
     std::vector<SplinePoint> samples;
-    int x0 = image_w, y0 = image_h, x1 = -1, y1 = -1;  // inclusive while gathering
+    int x0 = image.x1, y0 = image.y1, x1 = image.x0 - 1, y1 = image.y0 - 1;  // inclusive while gathering
     for (std::uint32_t s = splines.node_spline_offset[node]; s < splines.node_spline_offset[node + 1]; ++s) {
         samples.clear();
         detail::sample_node_splines(splines, node, s, s + 1, max_spacing_px, image, samples);
@@ -97,11 +101,11 @@ PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, int imag
             if (!detail::disc_valid(p, R, R2)) continue;
             // The nearest row and column to the centre within the image; covers() adds the x and
             // y terms, so the column test is the row test with the axes swapped, bit for bit.
-            const double py = detail::clampd(std::nearbyint(p.y), 0, image_h - 1);
-            const double px = detail::clampd(std::nearbyint(p.x), 0, image_w - 1);
+            const double py = detail::clampd(std::nearbyint(p.y), image.y0, image.y1 - 1);
+            const double px = detail::clampd(std::nearbyint(p.x), image.x0, image.x1 - 1);
             int l, r, t, b;
-            if (!detail::row_span(p.x, (py - p.y) * (py - p.y), R2, 0, image_w - 1, l, r)) continue;
-            if (!detail::row_span(p.y, (px - p.x) * (px - p.x), R2, 0, image_h - 1, t, b)) continue;
+            if (!detail::row_span(p.x, (py - p.y) * (py - p.y), R2, image.x0, image.x1 - 1, l, r)) continue;
+            if (!detail::row_span(p.y, (px - p.x) * (px - p.x), R2, image.y0, image.y1 - 1, t, b)) continue;
             x0 = std::min(x0, l);
             x1 = std::max(x1, r);
             y0 = std::min(y0, t);

@@ -128,6 +128,10 @@ void update_bbox_cache(NodeBBoxCache& cache, const Splines& splines, std::uint32
 // past `limit` (when given): for a containment test the rest does not matter.
 PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, int image_w, int image_h,
                             const PixelRect* limit = nullptr, double max_spacing_px = kDefaultSampleSpacing);
+// The same within `domain` instead of the image (which may lie anywhere, e.g. around a shape
+// moved off the image).
+PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, const PixelRect& domain,
+                            const PixelRect* limit = nullptr, double max_spacing_px = kDefaultSampleSpacing);
 
 // Painter's algorithm: every pixel starts at the root level; every kept node except the root
 // is painted with its level in ascending level order (Max) / descending (Min), ties by node
