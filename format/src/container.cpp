@@ -1,5 +1,6 @@
 // The .spt container: writer, reader and file helpers. Normative layout: format/SPEC.md.
 #include "spt/container.hpp"
+#include "spt/json_read.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -520,8 +521,12 @@ T json_get(const nlohmann::json& j, const char* key, const Reader& r) {
 }
 
 void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r) {
-    const nlohmann::json j = nlohmann::json::parse(payload.begin(), payload.end(), nullptr, false);
-    if (j.is_discarded()) r.bad("not valid JSON");
+    nlohmann::json j;
+    try {
+        j = parse_json(payload.begin(), payload.end());
+    } catch (const std::exception& e) {
+        r.bad("not valid JSON: " + json_error_text(e));
+    }
     if (!j.is_object()) r.bad("not a JSON object");
     doc.width = json_get<std::uint32_t>(j, "width", r);
     doc.height = json_get<std::uint32_t>(j, "height", r);

@@ -411,6 +411,14 @@ class ScriptErrors(EditCase):
 
     def test_malformed_json(self):
         self.check('{"splinetree_edit": 1, "operations": [', "malformed JSON")
+        # A number past a double and a selector nested 10,000 deep (which overflowed the stack).
+        self.check('{"splinetree_edit": 1, "operations": [{"op": "translate", "by": [1e400, 0]}]}',
+                   "malformed JSON: number overflow parsing '1e400'")
+        deep = '"all"'
+        for _ in range(10000):
+            deep = '{"union": [' + deep + ']}'
+        self.check('{"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": ' + deep + '}]}',
+                   "malformed JSON: nested deeper than 256 levels")
 
     def test_unknown_operation(self):
         self.check(json.dumps(script({"op": "rotat", "center": [0, 0], "degrees": 3})), "$.operations[0].op: unknown operation 'rotat'")

@@ -11,6 +11,7 @@
 #include <zstd.h>
 
 #include "spt/container.hpp"
+#include "spt/json_read.hpp"
 #include "spt/errors.hpp"
 #include "test_docs.hpp"
 
@@ -200,6 +201,24 @@ TEST(Container, ImageSizesPastTheTreeStagesLimitAreRefused) {
         d.lossless = false;
         const auto msg = expect_data_error(serialize(d), "c");
         EXPECT_NE(msg.find("exceeds 2^28 pixels"), std::string::npos) << msg;
+    }
+}
+
+TEST(Container, DeeplyNestedMetaIsRefused) {
+    // nlohmann::json destroys and prints values recursively: a META nested 100,000 deep (200 kB)
+    // crashed inspect, edit and pack. The reader takes up to kMaxJsonDepth levels.
+    for (const int depth : {kMaxJsonDepth - 8, kMaxJsonDepth + 8}) {
+        Document d = test::make_minimal_document();
+        nlohmann::json deep = 1;
+        for (int i = 0; i < depth; ++i) deep = nlohmann::json::array({std::move(deep)});
+        d.meta["deep"] = std::move(deep);  // (META wraps meta in a level or two of its own)
+        const auto bytes = serialize(d);
+        if (depth < kMaxJsonDepth) {
+            EXPECT_EQ(deserialize(bytes, "c").meta, d.meta);
+        } else {
+            const auto msg = expect_data_error(bytes, "c");
+            EXPECT_NE(msg.find("c: META: not valid JSON: nested deeper than"), std::string::npos) << msg;
+        }
     }
 }
 

@@ -6,6 +6,7 @@
 #include "spt/container.hpp"
 #include "spt/edit_script.hpp"
 #include "spt/errors.hpp"
+#include "spt/json_read.hpp"
 
 namespace spt::edit {
 namespace {
@@ -402,11 +403,9 @@ Script parse_script(const std::string& text, const std::string& file) {
     script.file = file;
     json doc;
     try {
-        doc = json::parse(text);
-    } catch (const json::parse_error& e) {
-        std::string what = e.what();
-        if (const auto at = what.find("parse error"); at != std::string::npos) what = what.substr(at);
-        fail(kExitData, file + ": malformed JSON: " + what);
+        doc = parse_json(text);
+    } catch (const std::exception& e) {
+        fail(kExitData, file + ": malformed JSON: " + json_error_text(e));
     }
     const Node root{doc, "$", file};
     root.object();

@@ -16,6 +16,7 @@
 #include <xxhash.h>
 
 #include "spt/errors.hpp"
+#include "spt/json_read.hpp"
 #include "spt/make.hpp"
 
 namespace fs = std::filesystem;
@@ -189,9 +190,9 @@ Manifest load_manifest(const std::string& path) {
     if (!in) fail(kExitNoInput, path + ": cannot open manifest: " + std::strerror(errno));
     json doc;
     try {
-        doc = json::parse(in);
-    } catch (const json::parse_error& e) {
-        fail(kExitData, path + ": not valid JSON: " + e.what());
+        doc = parse_json(in);
+    } catch (const std::exception& e) {
+        fail(kExitData, path + ": not valid JSON: " + json_error_text(e));
     }
     const std::string base = fs::path(path).parent_path().string();
     Manifest m = parse_manifest(doc, path, base.empty() ? "." : base);

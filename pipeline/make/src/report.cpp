@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "spt/errors.hpp"
+#include "spt/json_read.hpp"
 #include "spt/make.hpp"
 
 namespace fs = std::filesystem;
@@ -126,7 +127,7 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
         if (ok(me)) {
             std::ifstream in(me->object);
             try {
-                const json j = json::parse(in);
+                const json j = parse_json(in);
                 e["width"] = j.at("width");
                 e["height"] = j.at("height");
                 e["channels"] = j.at("channels");

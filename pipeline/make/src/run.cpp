@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "spt/errors.hpp"
+#include "spt/json_read.hpp"
 #include "spt/make.hpp"
 #include "spt/staged_file.hpp"
 
@@ -133,7 +134,7 @@ struct Cache {
         if (!in) return false;
         json m;
         try {
-            m = json::parse(in);
+            m = parse_json(in);
             const fs::path obj = object(key, ext);
             std::uint64_t size = 0;
             const std::string hash = hex16(hash_file(obj.string(), &size));
@@ -194,7 +195,7 @@ std::vector<std::string> script_sources(const std::string& script) {
     std::ifstream in(script, std::ios::binary);
     json doc;
     try {
-        doc = json::parse(in);
+        doc = parse_json(in);
     } catch (...) {
         return found;
     }
@@ -333,7 +334,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
     {
         std::ifstream in(tools_memo_path);
         if (in) try {
-                memo = json::parse(in);
+                memo = parse_json(in);
             } catch (...) {
                 memo = json::object();
             }

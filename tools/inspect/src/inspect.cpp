@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "spt/errors.hpp"
+#include "spt/json_read.hpp"
 
 namespace spt {
 namespace {
@@ -15,9 +16,11 @@ std::string version_string(const ContainerInfo& info) {
 }
 
 nlohmann::json edit_entry(const std::string& text) {
-    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_discarded()) return text;
-    return j;
+    try {
+        return parse_json(text);
+    } catch (const std::exception&) {
+        return text;  // not JSON (or nested too deep to show as JSON): the text as it is
+    }
 }
 
 std::size_t skeleton_points(const Channel& ch) { return ch.has_skeletons ? ch.skeletons.x.size() : 0; }
