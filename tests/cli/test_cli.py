@@ -48,6 +48,20 @@ class LosslessRoundTrip(Workdir):
         np.testing.assert_array_equal(io.imread(self.path("out.png")), cam)
         self.assertTrue(os.path.exists(src))
 
+    def test_encode_lossless_is_exact_whatever_the_preset(self):
+        # The presets' area filter (and compact's layer selection) merged small nodes, so an
+        # `encode --lossless` of coins lost 10k of 65k samples; given explicitly, they still apply.
+        coins = data.coins()[:128, :128]
+        src = self.path("coins.png")
+        io.imsave(src, coins, check_contrast=False)
+        for preset in ("paper", "compact"):
+            st("encode", src, "--lossless", "--preset", preset, "-o", self.path("e.spt"), "-q")
+            st("reconstruct", self.path("e.spt"), "--source", "tree", "-o", self.path("e.png"))
+            np.testing.assert_array_equal(io.imread(self.path("e.png")), coins, err_msg=preset)
+        st("encode", src, "--lossless", "--min-area", "0.01", "-o", self.path("f.spt"), "-q")
+        st("reconstruct", self.path("f.spt"), "--source", "tree", "-o", self.path("f.png"))
+        self.assertGreater(int((io.imread(self.path("f.png")) != coins).sum()), 100)
+
     def test_gray_16bit(self):
         cam16 = data.camera().astype(np.uint16) * 257 + (np.arange(512 * 512).reshape(512, 512) % 13).astype(np.uint16)
         self.roundtrip(cam16, [cam16.astype(np.int64)])

@@ -19,9 +19,11 @@ int main(int argc, char** argv) {
         std::cerr << "splinetree-encode: " << e.what() << "\n";
         return e.exit_code;
     }
+    CLI::App* cli = nullptr;
     return spt::run_tool(
         argc, argv, "encode", "Encode an image: tree, skeletonize, fit-splines and pack in one process",
         [&](CLI::App& app, spt::CommonOptions&) {
+            cli = &app;
             app.add_option("image", input, "Input image (any format OpenImageIO reads)")->required();
             app.add_option("-o,--output", output, "Archival container ('-' = stdout)")->required();
             app.add_option("--preset", params.preset, "paper (the paper's tool) or compact (SDMD-like, L=10)")
@@ -33,6 +35,12 @@ int main(int argc, char** argv) {
             spt::add_pack_options(app, params.pack, false);
         },
         [&](const spt::CommonOptions& common) {
+            // --lossless promises the input's samples back: the preset's filters, which merge
+            // nodes, apply only when asked for on the command line.
+            if (params.tree.params.lossless) {
+                if (cli->get_option("--min-area")->count() == 0) params.tree.params.min_area = 0;
+                if (cli->get_option("--layers")->count() == 0) params.tree.params.layers = 0;
+            }
             spt::EncodeTimings t;
             const spt::Document doc = spt::encode_image(input, params, common.threads, &t);
             const auto write_start = std::chrono::steady_clock::now();

@@ -30,7 +30,10 @@ inline void add_tree_options(CLI::App& app, TreeCli& cli) {
         ->check(spt::kNonNegative)->capture_default_str();
     app.add_option("--interval", cli.params.interval, "Just-distinguishable interval d of the layer selection")
         ->check(spt::kPositive)->capture_default_str();
-    app.add_flag("--lossless", cli.params.lossless, "Keep the pixel-to-node map (exact rebuild from the tree)");
+    app.add_flag("--lossless", cli.params.lossless,
+                 "Keep the pixel-to-node map: `reconstruct --source tree` gives the tree's planes back exactly "
+                 "(the input's samples unless --min-area or --layers merged nodes; encode then leaves its "
+                 "preset's filters off unless they are given)");
     app.add_flag("--gray", cli.read.to_gray, "Use only the luma of a colour image");
     app.add_option("--max-pixels", cli.read.max_pixels, "Refuse images with more pixels than this")
         ->check(spt::kUnsigned64)
