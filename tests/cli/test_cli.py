@@ -455,6 +455,22 @@ class OutputPaths(Workdir):
         self.assertEqual(received, [open(self.path("plain.spt"), "rb").read()])
         self.assertEqual(sorted(os.listdir(self.dir)), ["pipe", "plain.spt", "small.png"])
 
+    def test_output_over_the_input_is_refused(self):
+        # An image replaced by its container (or a container by its rendering) went unnoticed.
+        img = data.camera()[:32, :32]
+        src = self.path("small.png")
+        io.imsave(src, img, check_contrast=False)
+        st("tree", src, "-o", self.path("t.spt"), "-q")
+        spt = open(self.path("t.spt"), "rb").read()
+        for args, target in ((["tree", src], f"{self.dir}/./small.png"), (["encode", src], src),
+                             (["reconstruct", self.path("t.spt")], self.path("t.spt")),
+                             (["icicle", self.path("t.spt")], self.path("t.spt"))):
+            r = st(*args, "-o", target, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn("-o names the input file", r.stderr.decode())
+        np.testing.assert_array_equal(io.imread(src), img)
+        self.assertEqual(open(self.path("t.spt"), "rb").read(), spt)
+
 
 class Determinism(Workdir):
     def test_thread_count_does_not_change_the_bytes(self):

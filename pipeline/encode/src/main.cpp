@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
             spt::add_pack_options(app, params.pack, false);
         },
         [&](const spt::CommonOptions& common) {
+            spt::refuse_output_over_input(input, output);
             // --lossless promises the input's samples back: the preset's filters, which merge
             // nodes, apply only when asked for on the command line.
             if (params.tree.params.lossless) {

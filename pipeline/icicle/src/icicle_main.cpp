@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
             app.add_flag("--with-image", with_image, "Put the rendered image (selected nodes in red) left of the plot");
         },
         [&](const spt::CommonOptions& common) {
+            spt::refuse_output_over_input(input, output);
             const spt::Document doc = spt::read_container(input);
             const spt::Channel& channel = spt::pick_channel(doc, channel_name, input);
             spt::IcicleOptions options;

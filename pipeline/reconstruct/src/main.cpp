@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
             app.add_flag("--timing", timing, "Print phase timings (decode, render, write; ms) as JSON on stderr");
         },
         [&](const spt::CommonOptions& common) {
+            spt::refuse_output_over_input(input, output);
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
             const double decode_ms = ms_since(start);

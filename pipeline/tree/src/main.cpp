@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
             spt::add_tree_options(app, tree);
         },
         [&](const spt::CommonOptions& common) {
+            spt::refuse_output_over_input(input, output);
             tree.resolve();
             const spt::PlaneImage image = spt::read_image(input, tree.read);
             const spt::Document doc =

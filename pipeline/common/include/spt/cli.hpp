@@ -15,6 +15,7 @@
 
 #include "spt/cli_checks.hpp"
 #include "spt/errors.hpp"
+#include "spt/staged_file.hpp"
 
 #ifndef SPLINETREE_VERSION
 #define SPLINETREE_VERSION "0.0.0"
@@ -26,6 +27,13 @@ struct CommonOptions {
     bool quiet = false;
     int threads = 0;  // 0 = all cores
 };
+
+// For a tool whose input and output are files of different kinds (an image and a container): an
+// output naming the input would replace it by the other kind, a mistake refused before any work.
+inline void refuse_output_over_input(const std::string& input, const std::string& output) {
+    if (input != "-" && output != "-" && same_file(input, output))
+        fail(kExitUsage, output + ": -o names the input file (it would be replaced)");
+}
 
 inline std::string version_text(const std::string& tool) {
     return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.0: reads 1.x, writes 1.0)";
