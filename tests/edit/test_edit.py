@@ -534,6 +534,18 @@ class OutputFiles(EditCase):
         self.assertIn("-o and --render name the same file", r.stderr.decode())
         self.assertFalse(os.path.exists(self.path("both.png")))
 
+    def test_stdin_holds_one_file_only(self):
+        # `edit - -` parsed the container's bytes as the script ("malformed JSON").
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [2, 0]}))
+        data_in = open(spt, "rb").read()
+        for args in (["-", "-"], [spt, "-", "-"]):
+            r = st("edit", *args, "-o", self.path("o.spt"), check=False, stdin=data_in)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn("stdin ('-') can hold only one", r.stderr.decode())
+        st("edit", "-", s, "-o", self.path("o.spt"), stdin=data_in)
+        self.assertTrue(os.path.exists(self.path("o.spt")))
+
 
 class Colour(EditCase):
     """Translating a region of an RGB image moves luma and chroma together: no false colours."""

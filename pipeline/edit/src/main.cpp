@@ -130,8 +130,8 @@ using spt::same_file;
 // reads what this one writes.
 void run_batch(const std::string& list, const std::vector<std::string>& script_paths, const spt::CommonOptions& common,
                const BatchOptions& o) {
-    if (list == "-" && std::find(script_paths.begin(), script_paths.end(), "-") != script_paths.end())
-        spt::fail(spt::kExitUsage, "stdin cannot hold both the job list and a script");
+    if ((list == "-") + std::count(script_paths.begin(), script_paths.end(), "-") > 1)
+        spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the job list and the scripts");
     const std::vector<spt::edit::Job> jobs = spt::edit::read_job_list(list);
     const std::string shown = list == "-" ? "<stdin>" : list;
     if (jobs.empty()) spt::fail(spt::kExitNoInput, shown + ": no jobs (every line is blank or a comment)");
@@ -237,6 +237,8 @@ int main(int argc, char** argv) {
                 return;
             }
             if (output.empty() && render_path.empty()) spt::fail(spt::kExitUsage, "nothing to write: give -o OUT.spt and/or --render IMAGE");
+            if ((input == "-") + std::count(scripts.begin(), scripts.end(), "-") > 1)
+                spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the container and the scripts");
             if (!output.empty() && !render_path.empty() && output != "-" && same_file(output, render_path))
                 spt::fail(spt::kExitUsage, output + ": -o and --render name the same file");
             auto start = Clock::now();
