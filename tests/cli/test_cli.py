@@ -4,6 +4,7 @@ import os
 import stat
 import subprocess
 import threading
+import time
 import sys
 import unittest
 
@@ -490,6 +491,16 @@ class Determinism(Workdir):
         st("reconstruct", self.path("e.spt"), "-o", self.path("e.png"))
         st("reconstruct", self.path("p.spt"), "-o", self.path("p.png"))
         np.testing.assert_array_equal(io.imread(self.path("e.png")), io.imread(self.path("p.png")))
+
+    def test_tiff_and_exr_renders_are_the_same_bytes_each_run(self):
+        # Their writers stamped the time of writing (TIFF DateTime, EXR capDate).
+        io.imsave(self.path("small.png"), data.camera()[:32, :32], check_contrast=False)
+        st("encode", self.path("small.png"), "-o", self.path("s.spt"), "-q")
+        for ext in ("tif", "exr"):
+            st("reconstruct", self.path("s.spt"), "-o", self.path("a." + ext))
+            time.sleep(1.1)
+            st("reconstruct", self.path("s.spt"), "-o", self.path("b." + ext))
+            self.assertEqual(open(self.path("a." + ext), "rb").read(), open(self.path("b." + ext), "rb").read(), ext)
 
 
 class LayerSelection(Workdir):

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <ctime>
 #include <limits>
 #include <type_traits>
 
@@ -14,6 +16,21 @@
 
 namespace spt {
 namespace {
+
+// "YYYY:MM:DD HH:MM:SS" (the TIFF and EXIF form) of SOURCE_DATE_EPOCH, or of 0.
+std::string reproducible_date_time() {
+    std::time_t when = 0;
+    if (const char* env = std::getenv("SOURCE_DATE_EPOCH")) {
+        char* end = nullptr;
+        const long long v = std::strtoll(env, &end, 10);
+        if (end != env && *end == '\0' && v >= 0 && v < 253402300800LL) when = std::time_t(v);
+    }
+    std::tm utc{};
+    gmtime_r(&when, &utc);
+    char text[32];
+    std::strftime(text, sizeof text, "%Y:%m:%d %H:%M:%S", &utc);
+    return text;
+}
 
 std::string one_line(std::string text) {
     std::replace(text.begin(), text.end(), '\n', ' ');
@@ -232,6 +249,10 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     // zlib level 3: 2.3x faster than the default 6 for ~7% larger files (rebuilt images are
     // previews and pipeline outputs; the container is the archive).
     spec.attribute("png:compressionLevel", 3);
+    // TIFF and EXR writers stamp the current time unless given one: the same render would differ
+    // byte for byte from run to run. The time is SOURCE_DATE_EPOCH's when set (the reproducible-
+    // builds convention), else the epoch.
+    spec.attribute("DateTime", reproducible_date_time());
     if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
     bool ok;
     if (is_float_format) {
