@@ -280,6 +280,30 @@ class Operations(EditCase):
         self.assertFalse(np.array_equal(varied, other))
 
 
+    def test_report_counts_points_and_splines(self):
+        # Point operations reported no splines and paste no points.
+        spt = self.encode(nested_image())
+        info = self.node(spt, 2)
+        splines, points = len(info["splines"]), sum(len(sp["control_points"]) for sp in info["splines"])
+        s = self.write_script(script({"op": "translate", "nodes": {"ids": [2]}, "by": [3, 0]},
+                                     {"op": "perturb", "seed": 3, "nodes": {"ids": [2]}},
+                                     {"op": "paste", "from": os.path.basename(spt), "nodes": {"ids": [2]}, "offset": [1, 1]}))
+        out = st("edit", spt, s, "-o", self.path("o.spt"), "--report").stdout
+        for line in out.strip().splitlines():
+            r = json.loads(line)
+            self.assertEqual((r["points"], r["splines"]), (points, splines), r)
+
+    def test_geometric_edit_that_touches_nothing_keeps_the_pixel_map(self):
+        src = self.path("nested.png")
+        io.imsave(src, nested_image(), check_contrast=False)
+        spt = self.path("nested.spt")
+        st("encode", src, "-o", spt, "-q", "--lossless")
+        kept = self.edit(spt, script({"op": "translate", "nodes": {"levels": [250, 255]}, "by": [5, 0], "allow_empty": True}))
+        self.assertTrue(json.loads(st("inspect", kept, "--json").stdout)["channels"][0]["pixel_map"])
+        moved = self.edit(spt, script({"op": "translate", "nodes": {"ids": [2]}, "by": [5, 0]}))
+        self.assertFalse(json.loads(st("inspect", moved, "--json").stdout)["channels"][0]["pixel_map"])
+
+
 class Selectors(EditCase):
     """Selector counts (from --report) against independent computations on the tree."""
 

@@ -223,7 +223,7 @@ std::size_t insert_point(Channel& ch, const Mask& splines, const Operation& op) 
 // nodes under `into`; a copied node whose parent is copied too keeps that parent.
 std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document& source_doc, const Channel& src,
                         const Mask& nodes, const Mask& splines, std::uint32_t into, const Operation& op,
-                        std::size_t* splines_added) {
+                        std::size_t& splines_added, std::size_t& points_added) {
     NodeArrays& t = ch.tree;
     const NodeArrays& st = src.tree;
     const std::size_t first_new = t.size();
@@ -255,7 +255,8 @@ std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document&
         for (std::uint32_t k = src.splines.node_spline_offset[n]; k < src.splines.node_spline_offset[n + 1]; ++k)
             if (splines[k]) {
                 builder.copy_spline(src.splines, k, float(op.dx), float(op.dy));
-                ++*splines_added;
+                ++splines_added;
+                points_added += src.splines.spline_cp_offset[k + 1] - src.splines.spline_cp_offset[k];
             }
         builder.end_node();
         // Pasted nodes come without skeletons (their splines are the geometry).
@@ -308,6 +309,14 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
             const std::size_t selected = count(nodes);
             report.nodes_selected += selected;
             const NodeArrays& t = ch.tree;
+            const std::size_t points_before = report.points_touched, splines_before = report.splines_touched,
+                              added_before = report.nodes_added;
+            // Moves the selected nodes' points in the region by f, counting them and their splines.
+            auto touch = [&](auto&& f) {
+                const Mask points = point_mask(ch, nodes, op.region);
+                report.splines_touched += count(spline_mask(ch.splines, points));
+                report.points_touched += transform_points(ch, points, f);
+            };
 
             switch (op.kind) {
                 case OpKind::Remove:
@@ -359,7 +368,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     break;
                 }
                 case OpKind::Translate:
-                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double&) {
+                    touch([&](double& x, double& y, double&) {
                         x += op.dx;
                         y += op.dy;
                     });
@@ -367,7 +376,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                 case OpKind::Rotate: {
                     const double a = op.degrees * std::numbers::pi / 180.0, c = std::cos(a), sn = std::sin(a);
                     // Image coordinates (y down): positive degrees turn clockwise on screen.
-                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double&) {
+                    touch([&](double& x, double& y, double&) {
                         const double u = x - op.cx, v = y - op.cy;
                         x = op.cx + c * u - sn * v;
                         y = op.cy + sn * u + c * v;
@@ -376,7 +385,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                 }
                 case OpKind::Scale: {
                     const double radius_factor = op.scale_radii ? std::sqrt(std::fabs(op.sx * op.sy)) : 1.0;
-                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region), [&](double& x, double& y, double& r) {
+                    touch([&](double& x, double& y, double& r) {
                         x = op.cx + op.sx * (x - op.cx);
                         y = op.cy + op.sy * (y - op.cy);
                         r *= radius_factor;
@@ -384,12 +393,10 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     break;
                 }
                 case OpKind::ScaleRadii:
-                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region),
-                                                              [&](double&, double&, double& r) { r *= op.factor; });
+                    touch([&](double&, double&, double& r) { r *= op.factor; });
                     break;
                 case OpKind::OffsetRadii:
-                    report.points_touched += transform_points(ch, point_mask(ch, nodes, op.region),
-                                                              [&](double&, double&, double& r) { r += op.offset; });
+                    touch([&](double&, double&, double& r) { r += op.offset; });
                     break;
                 case OpKind::SetDegree: {
                     const Mask splines = spline_mask(ch.splines, point_mask(ch, nodes, op.region));
@@ -450,9 +457,12 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     params.centre = PerturbCentre(q.centre);
                     params.coherence_px = q.coherence_px;
                     perturb_splines(ch.splines, t.size(), nodes, params, q.seed, int(doc.width), int(doc.height));
+                    const Splines& s = ch.splines;
                     for (std::uint32_t n = 0; n < t.size(); ++n)
-                        if (nodes[n]) report.points_touched += ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n + 1]] -
-                                                               ch.splines.spline_cp_offset[ch.splines.node_spline_offset[n]];
+                        if (nodes[n]) {
+                            report.splines_touched += s.node_spline_offset[n + 1] - s.node_spline_offset[n];
+                            report.points_touched += s.spline_cp_offset[s.node_spline_offset[n + 1]] - s.spline_cp_offset[s.node_spline_offset[n]];
+                        }
                     break;
                 }
                 case OpKind::Paste: {
@@ -465,11 +475,16 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                                                 "; it must select exactly one");
                         into = std::uint32_t(std::find(targets.begin(), targets.end(), 1) - targets.begin());
                     }
-                    report.nodes_added += paste_nodes(doc, ch, *source_doc, *src, nodes, splines, into, op, &report.splines_touched);
+                    report.nodes_added += paste_nodes(doc, ch, *source_doc, *src, nodes, splines, into, op,
+                                                      report.splines_touched, report.points_touched);
                     break;
                 }
             }
-            if (geometric) ch.pixel_node.clear();
+            // The pixel map no longer describes shapes that moved; an operation that touched
+            // nothing keeps it (a lossless container stays lossless).
+            if (geometric && (report.points_touched != points_before || report.splines_touched != splines_before ||
+                              report.nodes_added != added_before))
+                ch.pixel_node.clear();
         }
         if (op.require_nonempty && report.nodes_selected == 0)
             bad(script, op, "the node selection is empty (add \"allow_empty\": true if that is expected)");
