@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <set>
 
+#include "spt/augment.hpp"
 #include "spt/container.hpp"
 #include "spt/edit_script.hpp"
 #include "spt/errors.hpp"
@@ -368,7 +369,8 @@ Operation parse_operation(const Node& n, const std::filesystem::path& script_dir
             }
             if (optional("coherence")) {
                 p.coherence_px = n.at("coherence").number();
-                if (p.coherence_px < 0) n.at("coherence").bad("negative coherence length");
+                if (p.coherence_px != 0 && !(p.coherence_px >= kMinCoherencePx))
+                    n.at("coherence").bad("expected 0 (off) or a length of at least 0.01 px");
             }
             if (!n.has("nodes")) {  // default: every node but the root (the paper's augmentation)
                 Selector root;
