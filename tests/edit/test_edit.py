@@ -451,6 +451,10 @@ class ScriptErrors(EditCase):
         self.check(json.dumps(script({"op": "translate", "by": [1, "x"]})), "$.operations[0].by[1]: expected a number")
         self.check(json.dumps(script({"op": "remove", "nodes": {"ids": "3"}})), "$.operations[0].nodes.ids: expected an array")
         self.check(json.dumps(script({"op": "translate", "by": [1, 2], "bye": 3})), "$.operations[0]: unknown key 'bye'")
+        # Points moved past what a container stores: the operation is named (the write failed
+        # later naming an array slot, and --render alone went through).
+        self.check(json.dumps(script({"op": "scale", "nodes": {"ids": [1]}, "center": [0, 0], "factor": 1e6})),
+                   "$.operations[0]: a control point of channel gray ends up at")
         # The schema's rule, before the container is touched (it failed at apply time, exit 64).
         self.check(json.dumps(script({"op": "perturb", "seed": 1, "coherence": 0.005})),
                    "$.operations[0].coherence: expected 0 (off) or a length of at least 0.01 px")

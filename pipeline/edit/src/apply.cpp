@@ -1,10 +1,12 @@
 // Edit operations: global ones change node flags and levels, local ones the control points.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "spt/augment.hpp"
 #include "spt/container.hpp"
+#include "spt/cp_codec.hpp"
 #include "spt/edit.hpp"
 #include "spt/errors.hpp"
 
@@ -15,6 +17,24 @@ using Mask = std::vector<std::uint8_t>;
 
 [[noreturn]] void bad(const Script& script, const Operation& op, const std::string& message) {
     fail(kExitData, script.file + ": " + op.path + ": " + message);
+}
+
+// Control points must stay storable: finite, and for a packed container within the coders'
+// range (+-kCpMaxAbs quantization steps). Checked after each geometric operation, so that the
+// error names it rather than the container write that would fail later (or not at all, with
+// only --render).
+void check_storable(const Document& doc, const Channel& ch, const Script& script, const Operation& op) {
+    const double limit = doc.packed && doc.quant_step > 0 ? kCpMaxAbs * doc.quant_step : INFINITY;
+    const Splines& s = ch.splines;
+    for (std::size_t i = 0; i < s.x.size(); ++i)
+        for (const float v : {s.x[i], s.y[i], s.r[i]})
+            if (!(std::fabs(v) <= limit)) {
+                char text[160];
+                std::snprintf(text, sizeof text, "a control point of channel %s ends up at %g, %s", ch.name.c_str(), double(v),
+                              std::isfinite(limit) ? ("beyond the +-" + std::to_string(std::lround(limit)) + " px a container can store").c_str()
+                                                   : "which is not a finite number");
+                bad(script, op, text);
+            }
 }
 
 // Builds a Splines array node by node (the structural edits rebuild rather than splice).
@@ -483,8 +503,10 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
             // The pixel map no longer describes shapes that moved; an operation that touched
             // nothing keeps it (a lossless container stays lossless).
             if (geometric && (report.points_touched != points_before || report.splines_touched != splines_before ||
-                              report.nodes_added != added_before))
+                              report.nodes_added != added_before)) {
                 ch.pixel_node.clear();
+                check_storable(doc, ch, script, op);
+            }
         }
         if (op.require_nonempty && report.nodes_selected == 0)
             bad(script, op, "the node selection is empty (add \"allow_empty\": true if that is expected)");
