@@ -251,6 +251,15 @@ class StageOptionsAndImages(Workdir):
         if out is not None:
             self.assertFalse(os.path.exists(out), "output left behind")
 
+    def test_gray_is_recorded_in_meta(self):
+        src = self.path("rgb.png")
+        io.imsave(src, data.astronaut()[::8, ::8], check_contrast=False)
+        for tool in ("tree", "encode"):
+            for args, want in ((["--gray"], True), ([], None)):
+                st(tool, src, *args, "-o", self.path("g.spt"), "-q")
+                meta = json.loads(st("inspect", self.path("g.spt"), "--meta").stdout)
+                self.assertEqual(meta["meta"]["stages"]["tree"].get("gray"), want, (tool, args))
+
     def test_options_must_be_finite_and_in_range(self):
         src = self.path("g.png")
         io.imsave(src, data.camera()[::16, ::16], check_contrast=False)

@@ -54,6 +54,7 @@ Document encode_image(const std::string& path, EncodeParams params, int threads,
     start = clock::now();
     Document doc = build_tree_document(image, params.tree.params, std::filesystem::path(path).filename().string(), hash,
                                        threads);
+    record_read_options(doc, params.tree.read);
     t.tree_ms = ms_since(start);
     start = clock::now();
     // Stage errors (an option the image cannot take, such as too fine a --quant-step) name the input.

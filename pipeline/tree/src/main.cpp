@@ -20,9 +20,10 @@ int main(int argc, char** argv) {
             spt::refuse_output_over_input(input, output);
             tree.resolve();
             const spt::PlaneImage image = spt::read_image(input, tree.read);
-            const spt::Document doc =
+            spt::Document doc =
                 spt::build_tree_document(image, tree.params, std::filesystem::path(input).filename().string(),
                                          spt::file_content_hash(input), common.threads);
+            spt::record_read_options(doc, tree.read);
             spt::write_container(doc, output, common.threads);
             if (!common.quiet) {
                 std::cerr << "splinetree-tree: " << input << ": " << image.width << "x" << image.height << ",";

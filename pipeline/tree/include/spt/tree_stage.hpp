@@ -19,6 +19,12 @@ struct TreeParams {
 
 nlohmann::json tree_params_json(const TreeParams& params);
 
+// Records in META's tree stage the read options that change the planes (--gray; only when set,
+// so that other containers keep their bytes).
+inline void record_read_options(Document& doc, const ImageReadOptions& read) {
+    if (read.to_gray) doc.meta["stages"]["tree"]["gray"] = true;
+}
+
 // Builds every plane's tree (planes in parallel, deterministic) and the META provenance.
 Document build_tree_document(const PlaneImage& image, const TreeParams& params, const std::string& input_name,
                              const std::string& input_hash, int threads);
