@@ -335,6 +335,15 @@ class Manifests(Workdir):
             self.assertEqual(r.returncode, 65, json.dumps(doc))
             self.assertIn("bad.json", r.stderr)
             self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        # Option names and values the schema cannot know are checked by the stage tools before
+        # anything runs, under -n too (a typo failed every image with exit 64).
+        for options, needle in (({"presett": "paper"}, "--presett"), ({"tolerance": "abc"}, "--tolerance"),
+                                ({"min-area": 2}, "--min-area")):
+            r = make(self.manifest({"inputs": ["img"], "encode": options}, "typo.json"), "-n", check=False)
+            self.assertEqual(r.returncode, 65, r.stderr)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertIn("typo.json: encode options of", r.stderr)
+            self.assertIn(needle, r.stderr)
         with open(self.path("broken.json"), "w") as f:
             f.write("{")
         r = make(self.path("broken.json"), check=False)

@@ -268,6 +268,35 @@ int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
     return kExitIo;
 }
 
+// The manifest's options for the stage tools, checked by the tools themselves (their parser,
+// option names, types and ranges: `--check-options` stops after parsing) before anything runs,
+// so that a typo is an invalid manifest (exit 65, also under -n) rather than a failure of every
+// image. Each distinct option set is checked once.
+void check_stage_options(const Manifest& m, const Plan& plan, const std::map<Stage, Tool>& tools) {
+    std::set<std::pair<Stage, std::vector<std::string>>> seen;
+    for (const Step& s : plan.steps) {
+        if (s.args.empty() || !(s.stage == Stage::Encode || s.stage == Stage::Reconstruct || s.stage == Stage::Icicle))
+            continue;
+        if (!seen.insert({s.stage, s.args}).second) continue;
+        std::error_code ec;
+        const fs::path log = fs::temp_directory_path(ec) / ("splinetree-make-check." + std::to_string(::getpid()));
+        std::vector<std::string> argv = {tools.at(s.stage).path, "--check-options", "INPUT", "-o", "OUTPUT"};
+        argv.insert(argv.end(), s.args.begin(), s.args.end());
+        const int code = spawn_and_wait(argv, log);
+        std::string message;
+        if (code != 0) {
+            std::ifstream in(log);
+            std::getline(in, message);
+        }
+        fs::remove(log, ec);
+        if (code == 0) continue;
+        const std::string what = std::string(stage_name(s.stage)) + " options" +
+                                 (s.image >= 0 ? " of " + plan.images[std::size_t(s.image)].path : std::string());
+        fail(kExitData, (m.source.empty() ? std::string() : m.source + ": ") + what + ": " +
+                            (message.empty() ? "refused by " + tools.at(s.stage).path : message));
+    }
+}
+
 struct Progress {
     bool tty = false, quiet = false;
     int total = 0, finished = 0, to_run = 0, ran = 0, failed = 0;
@@ -355,6 +384,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         }
         tools[s.stage] = by_program[program];
     }
+    check_stage_options(m, plan, tools);
 
     // The cache and the output folder's private area (journal, temporaries).
     const std::string host = host_name();

@@ -75,6 +75,9 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
     app.set_version_flag("--version", version_text(tool));
     app.add_flag("-q,--quiet", common.quiet, "Print nothing but errors");
     app.add_option("-j,--threads", common.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+    // Hidden: parse and check the arguments, then stop (make checks a manifest's options so).
+    bool check_only = false;
+    app.add_flag("--check-options", check_only)->group("");
     setup(app, common);
     try {
         app.parse(argc, argv);
@@ -86,6 +89,7 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
         std::cerr << "splinetree-" << tool << ": " << e.what() << " (see --help)\n";
         return kExitUsage;
     }
+    if (check_only) return kExitOk;
     keep_freed_memory();
     try {
         run(common);
