@@ -1,5 +1,5 @@
 add_executable(render_tests render_tests.cpp shape_cache_tests.cpp)
-target_link_libraries(render_tests PRIVATE spt_render GTest::gtest GTest::gtest_main)
+target_link_libraries(render_tests PRIVATE spt_render spt_render_image GTest::gtest GTest::gtest_main)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/reconstruct/src)
 gtest_discover_tests(render_tests TEST_PREFIX render. DISCOVERY_TIMEOUT 60)
 

@@ -8,6 +8,7 @@
 #include "paint_rules.hpp"  // detail::repeated_splines (white-box: the flags, not only the image)
 #include "spt/errors.hpp"
 #include "spt/render.hpp"
+#include "spt/render_image.hpp"
 #include "synthetic.hpp"
 
 using namespace spt;
@@ -721,5 +722,20 @@ TEST(CoveringNode, PaintedMatchesTheRenderDeepestTheDepthRule) {
             }
         EXPECT_EQ(covering_node(ch, w, h, -1, 3, CoverRule::Painted), 0u);
         EXPECT_EQ(covering_node(ch, w, h, 3, h, CoverRule::Deepest), 0u);
+    }
+}
+
+TEST(RenderDocument, AContainerOfNoPixelsIsDataNotAnOutputError) {
+    // The format allows a 0xN image, which no image file holds: the write failed blaming the
+    // output (exit 73).
+    Document doc;
+    doc.width = 0;
+    doc.height = 64;
+    try {
+        render_document(doc, RenderOptions{});
+        FAIL() << "rendered a 0x64 document";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitData);
+        EXPECT_NE(std::string(e.what()).find("0x64 pixels: nothing to render"), std::string::npos) << e.what();
     }
 }

@@ -201,7 +201,10 @@ int main(int argc, char** argv) {
                     spt::perturb_document(doc, params, spt::variant_seed(seed, name_hash[i], k + 1), nodes, channels[i]);
                     spt::RenderOptions options;
                     options.threads = render_threads;
-                    spt::write_document_image(outputs[item], doc, spt::render_document(doc, options));
+                    // A perturbation can throw splines far off the image: the error names the variant.
+                    const spt::PlaneImage planes = spt::naming_file(
+                        inputs[i] + " (variant " + std::to_string(k + 1) + ")", [&] { return spt::render_document(doc, options); });
+                    spt::write_document_image(outputs[item], doc, planes);
                     written[item] = 1;
                 });
             } catch (...) {

@@ -1,11 +1,13 @@
 #include "spt/image_io.hpp"
 
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -24,6 +26,10 @@ void require_input_file(const std::string& path) {
     const auto status = std::filesystem::status(path, ec);
     if (ec || !std::filesystem::exists(status)) fail(kExitNoInput, path + ": no such file");
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
+    // Unreadable (permissions): say so, with the input exit code, before a reader calls it no image.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) fail(kExitNoInput, path + ": cannot open: " + std::strerror(errno));
+    ::close(fd);
 }
 
 // The OpenImageIO module, loaded on first use (see image_module.hpp for where it lives).

@@ -18,6 +18,9 @@ namespace {
 std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel& channel,
                                     const std::vector<std::uint32_t>& selected, int threads, const std::string& file) {
     const int w = int(doc.width), h = int(doc.height);
+    if (w == 0 || h == 0)
+        spt::fail(spt::kExitData, file + ": the container's image is " + std::to_string(w) + "x" + std::to_string(h) +
+                                      " pixels: --with-image has nothing to show");
     bool splines = true, maps = true;
     for (const auto& c : doc.channels) {
         splines = splines && c.has_splines;
@@ -34,7 +37,7 @@ std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel
         if (splines) {
             spt::RenderOptions options;
             options.threads = threads;
-            planes.planes.push_back(spt::render_channel(c, w, h, options));
+            planes.planes.push_back(spt::naming_file(file, [&] { return spt::render_channel(c, w, h, options); }));
         } else {
             planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
         }

@@ -26,6 +26,9 @@ void pack_document(Document& doc, const PackParams& params) {
         for (const auto* values : {&channel.splines.x, &channel.splines.y, &channel.splines.r})
             for (float v : *values) reach = std::max(reach, std::fabs(double(v)));
     }
+    if (!(reach / 16 <= kCpMaxAbs - 1))  // no step would do: the data are at fault, not the option
+        fail(kExitData, "control points reach " + std::to_string(reach) +
+                            " px: too far for any quantization step (packed values stay within 2^23 - 1 steps of at most 16 px)");
     if (reach / step > kCpMaxAbs - 1)
         fail(kExitUsage, "--quant-step " + std::to_string(step) + " is too fine: control points reach " +
                              std::to_string(reach) + " px and packed values must stay within 2^23 - 1 steps");

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
             spt::refuse_output_over_input(input, output);
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
+            spt::naming_file(input, [&] { spt::require_pixels(doc); });
             const double decode_ms = ms_since(start);
             if (doc.channels.empty()) spt::fail(spt::kExitData, input + ": container has no channels");
             const int w = int(doc.width), h = int(doc.height);

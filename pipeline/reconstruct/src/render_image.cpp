@@ -4,7 +4,14 @@
 
 namespace spt {
 
+void require_pixels(const Document& doc) {
+    if (doc.width == 0 || doc.height == 0)
+        fail(kExitData, "the container's image is " + std::to_string(doc.width) + "x" + std::to_string(doc.height) +
+                            " pixels: nothing to render");
+}
+
 PlaneImage render_document(const Document& doc, const RenderOptions& options) {
+    require_pixels(doc);
     PlaneImage planes;
     planes.width = doc.width;
     planes.height = doc.height;

@@ -12,6 +12,10 @@ namespace spt {
 
 // All channels rendered from their splines (options.node_subset is ignored here). Throws
 // spt::Error(kExitData) if a channel has no splines.
+// Throws spt::Error(kExitData) for a container of no pixels (width or height 0), which the
+// format allows but no image file can hold.
+void require_pixels(const Document& doc);
+
 PlaneImage render_document(const Document& doc, const RenderOptions& options = {});
 
 // Writes planes of `doc` as an image: gray / RGB(A) at the document's bit depth, EXR back
