@@ -501,6 +501,17 @@ class Determinism(Workdir):
         st("reconstruct", self.path("p.spt"), "-o", self.path("p.png"))
         np.testing.assert_array_equal(io.imread(self.path("e.png")), io.imread(self.path("p.png")))
 
+    def test_refitting_a_packed_lossless_container_gives_its_bytes_back(self):
+        # fit-splines wrote its new splines packed (radii rounded to the nearest step), so pack
+        # had nothing left to round down: 20k radii grew by 1/8 px.
+        src = self.path("small.png")
+        io.imsave(src, data.camera()[200:264, 200:264], check_contrast=False)
+        st("encode", src, "--lossless", "--min-area", "0.0001", "-o", self.path("l.spt"), "-q")
+        skel = st("skeletonize", self.path("l.spt"), "-o", "-").stdout
+        fit = st("fit-splines", "-", "-o", "-", stdin=skel).stdout
+        st("pack", "-", "--lossless", "-o", self.path("again.spt"), stdin=fit)
+        self.assertEqual(open(self.path("again.spt"), "rb").read(), open(self.path("l.spt"), "rb").read())
+
     def test_tiff_and_exr_renders_are_the_same_bytes_each_run(self):
         # Their writers stamped the time of writing (TIFF DateTime, EXR capDate).
         io.imsave(self.path("small.png"), data.camera()[:32, :32], check_contrast=False)

@@ -130,6 +130,10 @@ void fit_document(Document& doc, const FitStageParams& params, int threads) {
         }
         channel.has_splines = true;
     }
+    // New splines are off the packing grid: a packed container fitted again is stored as floats
+    // until `pack` quantizes it (radii down). Written packed, its radii were rounded to the
+    // nearest step, and pack then had nothing left to round down: discs grew by up to a step.
+    doc.packed = false;
     doc.meta["stages"]["fit-splines"] = fit_params_json(params);
 }
 
