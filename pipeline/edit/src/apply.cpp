@@ -2,6 +2,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <numbers>
 
 #include "spt/augment.hpp"
@@ -19,22 +21,31 @@ using Mask = std::vector<std::uint8_t>;
     fail(kExitData, script.file + ": " + op.path + ": " + message);
 }
 
+// Largest storable coordinate magnitude (see check_storable) as a float bound for branch-free
+// tests: |v| <= bound fails for NaN and, the bound being finite, for infinity.
+float storable_bound(const Document& doc) {
+    const double limit = doc.packed && doc.quant_step > 0 ? kCpMaxAbs * doc.quant_step : INFINITY;
+    return std::isfinite(limit) ? float(limit) : std::numeric_limits<float>::max();
+}
+
 // Control points must stay storable: finite, and for a packed container within the coders'
 // range (+-kCpMaxAbs quantization steps). Checked after each geometric operation, so that the
 // error names it rather than the container write that would fail later (or not at all, with
 // only --render).
 void check_storable(const Document& doc, const Channel& ch, const Script& script, const Operation& op) {
-    const double limit = doc.packed && doc.quant_step > 0 ? kCpMaxAbs * doc.quant_step : INFINITY;
+    const float bound = storable_bound(doc);
     const Splines& s = ch.splines;
-    for (std::size_t i = 0; i < s.x.size(); ++i)
-        for (const float v : {s.x[i], s.y[i], s.r[i]})
-            if (!(std::fabs(v) <= limit)) {
-                char text[160];
-                std::snprintf(text, sizeof text, "a control point of channel %s ends up at %g, %s", ch.name.c_str(), double(v),
-                              std::isfinite(limit) ? ("beyond the +-" + std::to_string(std::lround(limit)) + " px a container can store").c_str()
-                                                   : "which is not a finite number");
-                bad(script, op, text);
-            }
+    for (const std::vector<float>* values : {&s.x, &s.y, &s.r}) {
+        bool ok = true;
+        for (const float v : *values) ok &= std::fabs(v) <= bound;
+        if (ok) continue;
+        const float v = *std::find_if(values->begin(), values->end(), [&](float u) { return !(std::fabs(u) <= bound); });
+        char text[160];
+        std::snprintf(text, sizeof text, "a control point of channel %s ends up at %g, %s", ch.name.c_str(), double(v),
+                      std::isfinite(v) ? ("beyond the +-" + std::to_string(std::lround(bound)) + " px a container can store").c_str()
+                                       : "which is not a finite number");
+        bad(script, op, text);
+    }
 }
 
 // Builds a Splines array node by node (the structural edits rebuild rather than splice).
@@ -192,21 +203,37 @@ void set_removed(Channel& ch, std::uint32_t n, bool removed) {
     if (n != 0) ch.removed[n] = removed;  // the root is the background: never removed
 }
 
-// Moves/scales the selected control points in place by an affine map of (x, y) and a radius rule.
+
+struct Touched {
+    std::size_t points = 0, splines = 0;
+    bool storable = true;  // every moved point within storable_bound
+};
+
+// Moves the control points of `points` (all within the selected `nodes`) in place by f(x, y, r),
+// radii clamped at 0; counts them and their splines. Only the selected nodes' ranges are visited.
 template <class F>
-std::size_t transform_points(Channel& ch, const Mask& points, F&& f) {
+Touched transform_points(Channel& ch, const Mask& nodes, const Mask& points, float bound, F&& f) {
     Splines& s = ch.splines;
-    std::size_t touched = 0;
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
-        if (!points[i]) continue;
-        double x = s.x[i], y = s.y[i], r = s.r[i];
-        f(x, y, r);
-        s.x[i] = float(x);
-        s.y[i] = float(y);
-        s.r[i] = float(std::max(0.0, r));
-        ++touched;
+    Touched out;
+    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
+        if (!nodes[n]) continue;
+        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
+            bool any = false;
+            for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) {
+                if (!points[i]) continue;
+                double x = s.x[i], y = s.y[i], r = s.r[i];
+                f(x, y, r);
+                s.x[i] = float(x);
+                s.y[i] = float(y);
+                s.r[i] = float(std::max(0.0, r));
+                out.storable &= std::fabs(s.x[i]) <= bound && std::fabs(s.y[i]) <= bound && s.r[i] <= bound;
+                ++out.points;
+                any = true;
+            }
+            out.splines += any;
+        }
     }
-    return touched;
+    return out;
 }
 
 // Inserts (x, y) into the control polygon segment of a touched spline nearest to it.
@@ -332,10 +359,13 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
             const std::size_t points_before = report.points_touched, splines_before = report.splines_touched,
                               added_before = report.nodes_added;
             // Moves the selected nodes' points in the region by f, counting them and their splines.
+            bool checked = false;  // storability settled by the transform itself
             auto touch = [&](auto&& f) {
-                const Mask points = point_mask(ch, nodes, op.region);
-                report.splines_touched += count(spline_mask(ch.splines, points));
-                report.points_touched += transform_points(ch, points, f);
+                const Touched moved = transform_points(ch, nodes, point_mask(ch, nodes, op.region), storable_bound(doc), f);
+                report.points_touched += moved.points;
+                report.splines_touched += moved.splines;
+                if (!moved.storable) check_storable(doc, ch, script, op);  // names the point
+                checked = true;
             };
 
             switch (op.kind) {
@@ -505,7 +535,11 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
             if (geometric && (report.points_touched != points_before || report.splines_touched != splines_before ||
                               report.nodes_added != added_before)) {
                 ch.pixel_node.clear();
-                check_storable(doc, ch, script, op);
+                // Operations that create or move points other than through touch(): copy,
+                // paste, add_spline, insert_point, perturb (deleting or re-degreeing moves none).
+                if (!checked && op.kind != OpKind::DeletePoints && op.kind != OpKind::DeleteSplines &&
+                    op.kind != OpKind::SetDegree)
+                    check_storable(doc, ch, script, op);
             }
         }
         if (op.require_nonempty && report.nodes_selected == 0)
