@@ -209,28 +209,27 @@ struct Touched {
     bool storable = true;  // every moved point within storable_bound
 };
 
-// Moves the control points of `points` (all within the selected `nodes`) in place by f(x, y, r),
-// radii clamped at 0; counts them and their splines. Only the selected nodes' ranges are visited.
+// Moves the control points of `points` in place by f(x, y, r), radii clamped at 0; counts them
+// and their splines (the spline index advances with the point index: one pass).
 template <class F>
-Touched transform_points(Channel& ch, const Mask& nodes, const Mask& points, float bound, F&& f) {
+Touched transform_points(Channel& ch, const Mask& points, float bound, F&& f) {
     Splines& s = ch.splines;
+    const std::uint32_t* cp = s.spline_cp_offset.data();
     Touched out;
-    for (std::uint32_t n = 0; n < ch.tree.size(); ++n) {
-        if (!nodes[n]) continue;
-        for (std::uint32_t k = s.node_spline_offset[n]; k < s.node_spline_offset[n + 1]; ++k) {
-            bool any = false;
-            for (std::uint32_t i = s.spline_cp_offset[k]; i < s.spline_cp_offset[k + 1]; ++i) {
-                if (!points[i]) continue;
-                double x = s.x[i], y = s.y[i], r = s.r[i];
-                f(x, y, r);
-                s.x[i] = float(x);
-                s.y[i] = float(y);
-                s.r[i] = float(std::max(0.0, r));
-                out.storable &= std::fabs(s.x[i]) <= bound && std::fabs(s.y[i]) <= bound && s.r[i] <= bound;
-                ++out.points;
-                any = true;
-            }
-            out.splines += any;
+    std::size_t k = 0, counted = std::size_t(-1);
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!points[i]) continue;
+        double x = s.x[i], y = s.y[i], r = s.r[i];
+        f(x, y, r);
+        s.x[i] = float(x);
+        s.y[i] = float(y);
+        s.r[i] = float(std::max(0.0, r));
+        out.storable &= std::fabs(s.x[i]) <= bound && std::fabs(s.y[i]) <= bound && s.r[i] <= bound;
+        ++out.points;
+        while (cp[k + 1] <= i) ++k;
+        if (k != counted) {
+            ++out.splines;
+            counted = k;
         }
     }
     return out;
@@ -361,7 +360,7 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
             // Moves the selected nodes' points in the region by f, counting them and their splines.
             bool checked = false;  // storability settled by the transform itself
             auto touch = [&](auto&& f) {
-                const Touched moved = transform_points(ch, nodes, point_mask(ch, nodes, op.region), storable_bound(doc), f);
+                const Touched moved = transform_points(ch, point_mask(ch, nodes, op.region), storable_bound(doc), f);
                 report.points_touched += moved.points;
                 report.splines_touched += moved.splines;
                 if (!moved.storable) check_storable(doc, ch, script, op);  // names the point

@@ -26,7 +26,9 @@ struct Extent {
     bool empty;
 };
 
-Extent shape_extent(const Channel& ch, std::uint32_t node) {
+// Not inlined: in select_nodes the extent is live across calls, and GCC then kept the loop's
+// running minima and maxima in stack slots (twice the selector's time).
+[[gnu::noinline]] Extent shape_extent(const Channel& ch, std::uint32_t node) {
     Extent e{1e300, 1e300, -1e300, -1e300, true};
     if (!ch.has_splines) {
         const NodeArrays& t = ch.tree;
@@ -36,15 +38,15 @@ Extent shape_extent(const Channel& ch, std::uint32_t node) {
     // A node's control points are one contiguous range.
     const std::uint32_t begin = s.spline_cp_offset[s.node_spline_offset[node]];
     const std::uint32_t end = s.spline_cp_offset[s.node_spline_offset[node + 1]];
+    double x0 = e.x0, y0 = e.y0, x1 = e.x1, y1 = e.y1;
     for (std::uint32_t i = begin; i < end; ++i) {
         const double r = double(s.r[i]) + 0.5;
-        e.x0 = std::min(e.x0, double(s.x[i]) - r);
-        e.y0 = std::min(e.y0, double(s.y[i]) - r);
-        e.x1 = std::max(e.x1, double(s.x[i]) + r);
-        e.y1 = std::max(e.y1, double(s.y[i]) + r);
+        x0 = std::min(x0, double(s.x[i]) - r);
+        y0 = std::min(y0, double(s.y[i]) - r);
+        x1 = std::max(x1, double(s.x[i]) + r);
+        y1 = std::max(y1, double(s.y[i]) + r);
     }
-    e.empty = end <= begin;
-    return e;
+    return {x0, y0, x1, y1, end <= begin};
 }
 
 bool beyond_or_at(TreeKind kind, int level, int bound) { return kind == TreeKind::Max ? level >= bound : level <= bound; }
