@@ -357,6 +357,13 @@ class StageOptionsAndImages(Workdir):
         st("tree", self.path("la.tga"), "--lossless", "-o", self.path("la.spt"), "-q")
         info = json.loads(st("inspect", self.path("la.spt"), "--json").stdout)
         self.assertEqual([c["name"] for c in info["channels"]], ["gray", "A"])
+        # SGI's reader names gray+alpha R, G too (oiiotool writes such a file).
+        if os.path.exists("/usr/bin/oiiotool"):
+            subprocess.run(["/usr/bin/oiiotool", "--pattern", "noise", "8x8", "2", "-d", "uint8", "-o", self.path("la.sgi")],
+                           check=True)
+            st("tree", self.path("la.sgi"), "-o", self.path("sgi.spt"), "-q")
+            info = json.loads(st("inspect", self.path("sgi.spt"), "--json").stdout)
+            self.assertEqual([c["name"] for c in info["channels"]], ["gray", "A"])
         Image.fromarray(rgba[..., :3]).save(self.path("g.gif"))
         st("tree", self.path("g.gif"), "-o", self.path("g.spt"), "-q")
 

@@ -1,5 +1,6 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include "spt/container.hpp"
 #include "spt/json_read.hpp"
 #include "spt/errors.hpp"
+#include "spt/staged_file.hpp"
 #include "test_docs.hpp"
 
 namespace spt {
@@ -372,6 +374,44 @@ TEST(Container, SerializeRejectsInconsistentDocuments) {
     d = test::make_full_document();
     d.channels[0].skeletons.x[0] = std::numeric_limits<float>::quiet_NaN();
     EXPECT_THROW((void)serialize(d), Error);
+}
+
+TEST(Files, FilesCommittedTogetherRollBack) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("spt_commit_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    auto put = [](const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; };
+    auto get = [](const fs::path& p) {
+        std::ifstream in(p, std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    auto bytes = [](const std::string& t) { return std::vector<std::uint8_t>(t.begin(), t.end()); };
+    const fs::path a = dir / "a.spt", b = dir / "b.png", c = dir / "c.png";
+    put(a, "old a");
+    put(b, "old b");
+    // The second rename fails (its temporary is gone) after the first replaced a.spt: a.spt comes
+    // back, b.png is untouched, and no temporary or backup is left.
+    StagedFile first = stage_file(a.string(), bytes("new a"));
+    StagedFile second = stage_file(b.string(), bytes("new b"));
+    fs::remove(second.temp);
+    EXPECT_THROW(commit_together({first, second}), Error);
+    EXPECT_EQ(get(a), "old a");
+    EXPECT_EQ(get(b), "old b");
+    // A new file in the same job is removed again.
+    first = stage_file(c.string(), bytes("new c"));
+    second = stage_file(b.string(), bytes("new b"));
+    fs::remove(second.temp);
+    EXPECT_THROW(commit_together({first, second}), Error);
+    EXPECT_FALSE(fs::exists(c));
+    // Both renames succeed.
+    commit_together({stage_file(a.string(), bytes("new a")), stage_file(b.string(), bytes("new b"))});
+    EXPECT_EQ(get(a), "new a");
+    EXPECT_EQ(get(b), "new b");
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{"a.spt", "b.png"}));
+    fs::remove_all(dir);
 }
 
 TEST(Files, AtomicWriteReadAndErrors) {

@@ -90,14 +90,29 @@ inline std::string unique_temp_suffix() {
     return out;
 }
 
-// Same file (hard links included), or the same path where they do not exist yet; unsure counts
-// as the same.
-inline bool same_file(const std::string& a, const std::string& b) {
+// Same file (hard links included), or the same path where they do not exist yet. When a path
+// cannot be resolved (an unreadable folder), the answer is `unsure`: true where a false "same"
+// only costs caution (may a later job read what this one writes?), false where it would refuse
+// a valid command.
+inline bool same_file(const std::string& a, const std::string& b, bool unsure = true) {
     namespace fs = std::filesystem;
     std::error_code ea, eb, ee;
     const fs::path ca = fs::weakly_canonical(fs::absolute(a, ea), ea);
     const fs::path cb = fs::weakly_canonical(fs::absolute(b, eb), eb);
-    return ea || eb || ca == cb || fs::equivalent(a, b, ee);
+    if (ea || eb) return unsure;
+    return ca == cb || fs::equivalent(a, b, ee);
+}
+
+// For refusing two paths of one command that name one file: sure answers only, and never for a
+// device or FIFO (both outputs to /dev/null is fine).
+inline bool clearly_same_file(const std::string& a, const std::string& b) {
+    namespace fs = std::filesystem;
+    for (const std::string* p : {&a, &b}) {
+        std::error_code ec;
+        const fs::file_status st = fs::status(*p, ec);
+        if (!ec && fs::exists(st) && !fs::is_regular_file(st)) return false;
+    }
+    return same_file(a, b, false);
 }
 
 // Writes all `size` bytes to fd (retrying short and interrupted writes); false on an error.
@@ -163,11 +178,23 @@ inline void discard_staged(const StagedFile& file) noexcept { ::unlink(file.temp
 // Commits several staged files as one: all of them end up in place, or none, and then the files
 // that were at their targets before are back as they were (an input edited in place included).
 // Targets that cannot take a file (a folder) or that name one file twice are refused before
-// anything moves; a file already at a target is kept under a hard link until every rename has
-// succeeded. On failure every temporary is removed.
+// anything moves. A file already at a target is kept under a hard link beside it until every
+// rename has succeeded; where no link can be made (a filesystem without them, Linux's protected
+// hard links) that target is committed last, so that a failure before it still rolls back. A
+// single file is just renamed. On failure every temporary is removed.
 inline void commit_together(const std::vector<StagedFile>& staged) {
     namespace fs = std::filesystem;
+    if (staged.size() == 1) {
+        std::error_code ec;
+        if (!staged[0].through && fs::is_directory(staged[0].target, ec)) {
+            discard_staged(staged[0]);
+            fail(kExitCantCreate, staged[0].target + ": is a folder");
+        }
+        commit_staged(staged[0]);
+        return;
+    }
     std::vector<std::string> backups(staged.size());
+    std::vector<std::size_t> order, unprotected;  // commit order: protected targets first
     auto drop_backups = [&] {
         for (const std::string& b : backups)
             if (!b.empty()) ::unlink(b.c_str());
@@ -175,35 +202,47 @@ inline void commit_together(const std::vector<StagedFile>& staged) {
     try {
         for (std::size_t i = 0; i < staged.size(); ++i) {
             const StagedFile& f = staged[i];
-            if (f.through) continue;
             std::error_code ec;
-            if (fs::is_directory(f.target, ec)) fail(kExitCantCreate, f.target + ": is a folder");
+            if (!f.through && fs::is_directory(f.target, ec)) fail(kExitCantCreate, f.target + ": is a folder");
             for (std::size_t j = 0; j < i; ++j)
-                if (same_file(f.target, staged[j].target))
+                if (clearly_same_file(f.target, staged[j].target))
                     fail(kExitUsage, f.target + ": two outputs of one job name this file");
-            if (!fs::exists(fs::symlink_status(f.target, ec))) continue;
-            const std::string backup = f.temp + ".old";
-            if (::link(f.target.c_str(), backup.c_str()) != 0)
-                fail(kExitCantCreate, f.target + ": cannot keep the old file while writing: " + std::strerror(errno));
-            backups[i] = backup;
+            if (f.through || !fs::exists(fs::symlink_status(f.target, ec))) {
+                order.push_back(i);
+                continue;
+            }
+            const fs::path target(f.target);
+            const fs::path backup = target.parent_path() /
+                                    temp_file_name(target.filename().string(), ".old" + unique_temp_suffix());
+            if (::link(f.target.c_str(), backup.c_str()) == 0) {
+                backups[i] = backup.string();
+                order.push_back(i);
+            } else {
+                unprotected.push_back(i);
+            }
         }
     } catch (...) {
         drop_backups();
         for (const StagedFile& f : staged) discard_staged(f);
         throw;
     }
+    order.insert(order.end(), unprotected.begin(), unprotected.end());
     std::size_t placed = 0;
     try {
-        for (; placed < staged.size(); ++placed) commit_staged(staged[placed]);
+        for (; placed < order.size(); ++placed) commit_staged(staged[order[placed]]);
     } catch (...) {
-        for (std::size_t i = 0; i < placed; ++i) {
+        for (std::size_t p = 0; p < placed; ++p) {
+            const std::size_t i = order[p];
             if (staged[i].through) continue;  // a device written through cannot be taken back
-            if (!backups[i].empty() && std::rename(backups[i].c_str(), staged[i].target.c_str()) == 0)
+            if (backups[i].empty()) {
+                ::unlink(staged[i].target.c_str());  // there was no file before (or it could not be kept)
+            } else if (std::rename(backups[i].c_str(), staged[i].target.c_str()) == 0) {
                 backups[i].clear();
-            else
-                ::unlink(staged[i].target.c_str());
+            } else {
+                backups[i].clear();  // could not be put back: the old file stays under its backup name
+            }
         }
-        for (std::size_t i = placed + 1; i < staged.size(); ++i) discard_staged(staged[i]);
+        for (std::size_t p = placed + 1; p < order.size(); ++p) discard_staged(staged[order[p]]);
         drop_backups();
         throw;
     }

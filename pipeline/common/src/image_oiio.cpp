@@ -155,14 +155,14 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     image.alpha_channel = -1;
     if (has_alpha) {
         // Two or four channels are gray or RGB with alpha. The channel the reader marks is alpha;
-        // otherwise the last one if it is named alpha. OpenImageIO's TGA and GIF readers leave the
-        // mark off for gray+alpha and name the channels by their defaults (R, G), so there a
+        // otherwise the last one if it is named alpha. OpenImageIO's TGA, GIF and SGI readers leave
+        // the mark off for gray+alpha and name the channels by their defaults (R, G), so there a
         // second channel "G" is alpha too; elsewhere "G" is a plain second sample (an unspecified
         // TIFF extra sample, an EXR with R and G), like a depth "Z" or "channel3", and refused.
         const std::string last = spec.channelnames.size() == std::size_t(nch) ? spec.channelnames.back() : "";
         const std::string format = input->format_name();
         const bool alpha_name = last == "A" || last == "a" || last == "Alpha" || last == "alpha" ||
-                                (nch == 2 && last == "G" && (format == "targa" || format == "gif"));
+                                (nch == 2 && last == "G" && (format == "targa" || format == "gif" || format == "sgi"));
         if (spec.alpha_channel >= 0 && spec.alpha_channel < nch)
             image.alpha_channel = spec.alpha_channel;
         else if (alpha_name)
@@ -249,10 +249,11 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     // zlib level 3: 2.3x faster than the default 6 for ~7% larger files (rebuilt images are
     // previews and pipeline outputs; the container is the archive).
     spec.attribute("png:compressionLevel", 3);
-    // TIFF and EXR writers stamp the current time unless given one: the same render would differ
-    // byte for byte from run to run. The time is SOURCE_DATE_EPOCH's when set (the reproducible-
-    // builds convention), else the epoch.
-    spec.attribute("DateTime", reproducible_date_time());
+    // The TIFF and EXR writers stamp the current time unless given one: the same render would
+    // differ byte for byte from run to run. The time is SOURCE_DATE_EPOCH's when set (the
+    // reproducible-builds convention), else the epoch. (Other writers add none unless given one.)
+    const std::string writer = output->format_name();
+    if (writer == "tiff" || writer == "openexr") spec.attribute("DateTime", reproducible_date_time());
     if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
     bool ok;
     if (is_float_format) {

@@ -36,7 +36,7 @@ std::vector<Job> parse_job_list(std::string_view text, const std::string& name) 
         // One process runs many jobs: stdin and stdout cannot belong to one of them.
         for (const std::string* f : {&job.input, &job.output, &job.image})
             if (*f == "-") bad("'-' (stdin or stdout) cannot be a path of a job");
-        if (!job.output.empty() && !job.image.empty() && same_file(job.output, job.image))
+        if (!job.output.empty() && !job.image.empty() && clearly_same_file(job.output, job.image))
             bad("OUTPUT.spt and IMAGE are the same file");
         jobs.push_back(std::move(job));
     }

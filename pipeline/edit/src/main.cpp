@@ -239,7 +239,7 @@ int main(int argc, char** argv) {
             if (output.empty() && render_path.empty()) spt::fail(spt::kExitUsage, "nothing to write: give -o OUT.spt and/or --render IMAGE");
             if ((input == "-") + std::count(scripts.begin(), scripts.end(), "-") > 1)
                 spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the container and the scripts");
-            if (!output.empty() && !render_path.empty() && output != "-" && same_file(output, render_path))
+            if (!output.empty() && !render_path.empty() && output != "-" && spt::clearly_same_file(output, render_path))
                 spt::fail(spt::kExitUsage, output + ": -o and --render name the same file");
             auto start = Clock::now();
             // Every script is read and checked before the container is touched.

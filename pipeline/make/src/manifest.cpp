@@ -77,7 +77,8 @@ void check_options(const json& o, const std::string& source, const std::string& 
         bool ok = !k.empty() && k[0] >= 'a' && k[0] <= 'z';
         for (char c : k) ok = ok && ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-');
         if (!ok) bad(source, where + "/" + k, "option names are lower-case long flags without dashes, e.g. \"min-area\"");
-        static const std::set<std::string> reserved = {"output", "o", "threads", "j", "quiet", "q", "help", "version", "timing"};
+        static const std::set<std::string> reserved = {"output", "o", "threads", "j", "quiet", "q", "help", "version", "timing",
+                                                    "check-options"};
         if (reserved.count(k)) bad(source, where + "/" + k, "is set by the driver");
         if (!(v.is_boolean() || v.is_number() || v.is_string()))
             bad(source, where + "/" + k, "value must be a boolean, number or string");

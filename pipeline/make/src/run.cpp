@@ -268,6 +268,48 @@ int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
     return kExitIo;
 }
 
+// Runs a program with stdout and stderr into `output` (through a pipe: no file to name);
+// returns the exit code (128+signal when killed).
+int spawn_and_capture(const std::vector<std::string>& argv, std::string& output) {
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) return kExitIo;
+    const pid_t parent = ::getpid();
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+        ::close(fds[0]);
+        ::close(fds[1]);
+        return kExitIo;
+    }
+    if (pid == 0) {
+        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (::getppid() != parent) ::_exit(127);
+        const int devnull = ::open("/dev/null", O_RDONLY);
+        if (devnull >= 0) ::dup2(devnull, 0);
+        ::dup2(fds[1], 1);
+        ::dup2(fds[1], 2);
+        ::execv(args[0], args.data());
+        ::_exit(127);
+    }
+    ::close(fds[1]);
+    char buf[4096];
+    for (;;) {
+        const ssize_t n = ::read(fds[0], buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        if (output.size() < (1 << 16)) output.append(buf, std::size_t(n));
+    }
+    ::close(fds[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0)
+        if (errno != EINTR) return kExitIo;
+    if (WIFEXITED(status)) return WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+    return kExitIo;
+}
+
 // The manifest's options for the stage tools, checked by the tools themselves (their parser,
 // option names, types and ranges: `--check-options` stops after parsing) before anything runs,
 // so that a typo is an invalid manifest (exit 65, also under -n) rather than a failure of every
@@ -278,18 +320,12 @@ void check_stage_options(const Manifest& m, const Plan& plan, const std::map<Sta
         if (s.args.empty() || !(s.stage == Stage::Encode || s.stage == Stage::Reconstruct || s.stage == Stage::Icicle))
             continue;
         if (!seen.insert({s.stage, s.args}).second) continue;
-        std::error_code ec;
-        const fs::path log = fs::temp_directory_path(ec) / ("splinetree-make-check." + std::to_string(::getpid()));
         std::vector<std::string> argv = {tools.at(s.stage).path, "--check-options", "INPUT", "-o", "OUTPUT"};
         argv.insert(argv.end(), s.args.begin(), s.args.end());
-        const int code = spawn_and_wait(argv, log);
-        std::string message;
-        if (code != 0) {
-            std::ifstream in(log);
-            std::getline(in, message);
-        }
-        fs::remove(log, ec);
+        std::string output;
+        const int code = spawn_and_capture(argv, output);
         if (code == 0) continue;
+        const std::string message = output.substr(0, output.find('\n'));
         const std::string what = std::string(stage_name(s.stage)) + " options" +
                                  (s.image >= 0 ? " of " + plan.images[std::size_t(s.image)].path : std::string());
         fail(kExitData, (m.source.empty() ? std::string() : m.source + ": ") + what + ": " +

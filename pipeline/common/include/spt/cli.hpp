@@ -31,7 +31,7 @@ struct CommonOptions {
 // For a tool whose input and output are files of different kinds (an image and a container): an
 // output naming the input would replace it by the other kind, a mistake refused before any work.
 inline void refuse_output_over_input(const std::string& input, const std::string& output) {
-    if (input != "-" && output != "-" && same_file(input, output))
+    if (input != "-" && output != "-" && clearly_same_file(input, output))
         fail(kExitUsage, output + ": -o names the input file (it would be replaced)");
 }
 
