@@ -235,31 +235,29 @@ struct Done {
     StepResult result;
 };
 
-// Runs a program with stdout/stderr to `log`; returns the exit code (128+signal when killed).
-int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
+// Starts a program with stdin from /dev/null and stdout and stderr to `out`; -1 if it cannot.
+pid_t spawn(const std::vector<std::string>& argv, int out) {
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     const pid_t parent = ::getpid();
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) return kExitCantCreate;
     const pid_t pid = ::fork();
-    if (pid < 0) {
-        ::close(fd);
-        return kExitIo;
-    }
     if (pid == 0) {
         // Child: only async-signal-safe calls. Die with the driver (kill -9 of a run).
         ::prctl(PR_SET_PDEATHSIG, SIGKILL);
         if (::getppid() != parent) ::_exit(127);
         const int devnull = ::open("/dev/null", O_RDONLY);
         if (devnull >= 0) ::dup2(devnull, 0);
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
+        ::dup2(out, 1);
+        ::dup2(out, 2);
         ::execv(args[0], args.data());
         ::_exit(127);
     }
-    ::close(fd);
+    return pid;
+}
+
+// The exit code of a spawned program (128+signal when killed).
+int wait_for(pid_t pid) {
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0)
         if (errno != EINTR) return kExitIo;
@@ -268,46 +266,30 @@ int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
     return kExitIo;
 }
 
-// Runs a program with stdout and stderr into `output` (through a pipe: no file to name);
-// returns the exit code (128+signal when killed).
+// Runs a program with stdout/stderr to `log`; returns the exit code.
+int spawn_and_wait(const std::vector<std::string>& argv, const fs::path& log) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) return kExitCantCreate;
+    const pid_t pid = spawn(argv, fd);
+    ::close(fd);
+    return pid < 0 ? kExitIo : wait_for(pid);
+}
+
+// Runs a program with stdout and stderr into `output` (through a pipe: no file to name).
 int spawn_and_capture(const std::vector<std::string>& argv, std::string& output) {
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0) return kExitIo;
-    const pid_t parent = ::getpid();
-    const pid_t pid = ::fork();
-    if (pid < 0) {
-        ::close(fds[0]);
-        ::close(fds[1]);
-        return kExitIo;
-    }
-    if (pid == 0) {
-        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-        if (::getppid() != parent) ::_exit(127);
-        const int devnull = ::open("/dev/null", O_RDONLY);
-        if (devnull >= 0) ::dup2(devnull, 0);
-        ::dup2(fds[1], 1);
-        ::dup2(fds[1], 2);
-        ::execv(args[0], args.data());
-        ::_exit(127);
-    }
+    const pid_t pid = spawn(argv, fds[1]);
     ::close(fds[1]);
     char buf[4096];
     for (;;) {
-        const ssize_t n = ::read(fds[0], buf, sizeof buf);
+        const ssize_t n = pid < 0 ? 0 : ::read(fds[0], buf, sizeof buf);
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) break;
         if (output.size() < (1 << 16)) output.append(buf, std::size_t(n));
     }
     ::close(fds[0]);
-    int status = 0;
-    while (::waitpid(pid, &status, 0) < 0)
-        if (errno != EINTR) return kExitIo;
-    if (WIFEXITED(status)) return WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-    return kExitIo;
+    return pid < 0 ? kExitIo : wait_for(pid);
 }
 
 // The manifest's options for the stage tools, checked by the tools themselves (their parser,
