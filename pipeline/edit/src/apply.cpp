@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numbers>
 
@@ -202,7 +201,6 @@ void set_removed(Channel& ch, std::uint32_t n, bool removed) {
     }
     if (n != 0) ch.removed[n] = removed;  // the root is the background: never removed
 }
-
 
 struct Touched {
     std::size_t points = 0, splines = 0;
