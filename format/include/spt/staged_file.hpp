@@ -184,12 +184,14 @@ inline void discard_staged(const StagedFile& file) noexcept { ::unlink(file.temp
 // single file is just renamed. On failure every temporary is removed.
 inline void commit_together(const std::vector<StagedFile>& staged) {
     namespace fs = std::filesystem;
-    if (staged.size() == 1) {
+    for (const StagedFile& f : staged) {
         std::error_code ec;
-        if (!staged[0].through && fs::is_directory(staged[0].target, ec)) {
-            discard_staged(staged[0]);
-            fail(kExitCantCreate, staged[0].target + ": is a folder");
+        if (!f.through && fs::is_directory(f.target, ec)) {
+            for (const StagedFile& g : staged) discard_staged(g);
+            fail(kExitCantCreate, f.target + ": is a folder");
         }
+    }
+    if (staged.size() == 1) {
         commit_staged(staged[0]);
         return;
     }
@@ -203,7 +205,6 @@ inline void commit_together(const std::vector<StagedFile>& staged) {
         for (std::size_t i = 0; i < staged.size(); ++i) {
             const StagedFile& f = staged[i];
             std::error_code ec;
-            if (!f.through && fs::is_directory(f.target, ec)) fail(kExitCantCreate, f.target + ": is a folder");
             for (std::size_t j = 0; j < i; ++j)
                 if (clearly_same_file(f.target, staged[j].target))
                     fail(kExitUsage, f.target + ": two outputs of one job name this file");
@@ -236,10 +237,10 @@ inline void commit_together(const std::vector<StagedFile>& staged) {
             if (staged[i].through) continue;  // a device written through cannot be taken back
             if (backups[i].empty()) {
                 ::unlink(staged[i].target.c_str());  // there was no file before (or it could not be kept)
-            } else if (std::rename(backups[i].c_str(), staged[i].target.c_str()) == 0) {
-                backups[i].clear();
             } else {
-                backups[i].clear();  // could not be put back: the old file stays under its backup name
+                // Put back; if that fails, the old file stays under its backup name (not dropped).
+                std::rename(backups[i].c_str(), staged[i].target.c_str());
+                backups[i].clear();
             }
         }
         for (std::size_t p = placed + 1; p < order.size(); ++p) discard_staged(staged[order[p]]);
