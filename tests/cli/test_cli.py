@@ -16,6 +16,11 @@ sys.path.insert(0, os.path.join(HERE, "..", "common"))
 from sptest import BIN, DATA, Workdir, st  # noqa: E402,F401
 
 
+def read_bytes(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
 def ycbcr(rgb, max_value):
     """Full-range JPEG YCbCr, rounded half away from zero, clamped (our documented rule)."""
     r, g, b = (rgb[..., k].astype(np.float64) for k in range(3))
@@ -528,6 +533,96 @@ class Determinism(Workdir):
             time.sleep(1.1)
             st("reconstruct", self.path("s.spt"), "-o", self.path("b." + ext))
             self.assertEqual(open(self.path("a." + ext), "rb").read(), open(self.path("b." + ext), "rb").read(), ext)
+
+
+class EncodeBatch(Workdir):
+    """`encode --batch LIST`: many images in one process (the image module loaded once), each
+    container the bytes of a single run, whatever the job count at a time."""
+
+    def images(self):
+        os.makedirs(self.path("in dir"))
+        paths = []
+        for i, (name, crop) in enumerate([("camera", (slice(100, 164), slice(200, 264))),
+                                          ("coins", (slice(40, 104), slice(40, 104))),
+                                          ("astronaut", (slice(0, 48), slice(100, 164)))]):
+            p = self.path("in dir", f"img {i}.png")
+            io.imsave(p, getattr(data, name)()[crop], check_contrast=False)
+            paths.append(p)
+        return paths
+
+    def write_list(self, rows, name="jobs.txt"):
+        with open(self.path(name), "w") as f:
+            f.write("\n".join(rows) + "\n")
+        return self.path(name)
+
+    def test_every_job_writes_the_single_run_bytes(self):
+        imgs = self.images()
+        rows = ["# three jobs", ""] + [f"{p}\t{self.path(f'b {i}.spt')}" for i, p in enumerate(imgs)]
+        single = []
+        for i, p in enumerate(imgs):
+            st("encode", p, "-o", self.path("s.spt"), "--layers", "10", "-q")
+            single.append(read_bytes(self.path("s.spt")))
+        for threads in (1, 2):
+            r = st("encode", "--batch", self.write_list(rows), "--layers", "10", "-j", threads, "--timing")
+            lines = r.stderr.decode().splitlines()
+            # Per job its timing line then its summary, in list order; then the total.
+            self.assertEqual(len(lines), 7, lines)
+            for i, p in enumerate(imgs):
+                self.assertIn("fit", json.loads(lines[2 * i]))
+                self.assertTrue(lines[2 * i + 1].startswith(f"splinetree-encode: {p}: "), lines[2 * i + 1])
+            self.assertIn("3 jobs done", lines[6])
+            for i in range(len(imgs)):
+                self.assertEqual(read_bytes(self.path(f"b {i}.spt")), single[i])
+                os.remove(self.path(f"b {i}.spt"))
+        # The list from stdin, quietly.
+        r = st("encode", "--batch", "-", "-q", stdin=(rows[2] + "\n").encode())
+        self.assertEqual(r.stderr, b"")
+        self.assertTrue(os.path.exists(self.path("b 0.spt")))
+
+    def test_a_failing_job_leaves_nothing_and_the_rest_go_on(self):
+        imgs = self.images()
+        with open(self.path("broken.png"), "wb") as f:
+            f.write(read_bytes(imgs[0])[:60])
+        rows = [f"{imgs[0]}\t{self.path('a.spt')}", f"{self.path('missing.png')}\t{self.path('m.spt')}",
+                f"{self.path('broken.png')}\t{self.path('t.spt')}", f"{imgs[1]}\t{self.path('c.spt')}"]
+        lst = self.write_list(rows)
+        r = st("encode", "--batch", lst, "-j2", "-q", check=False)
+        self.assertEqual(r.returncode, 66)  # the first failure's: a missing image
+        err = r.stderr.decode().splitlines()
+        self.assertEqual(len(err), 3, err)
+        self.assertTrue(err[0].startswith(f"splinetree-encode: {lst}:2: {self.path('missing.png')}: "), err[0])
+        self.assertTrue(err[1].startswith(f"splinetree-encode: {lst}:3: {self.path('broken.png')}: "), err[1])
+        self.assertIn("2 of 4 jobs failed (the first: " + lst + ":2)", err[2])
+        self.assertTrue(os.path.exists(self.path("a.spt")) and os.path.exists(self.path("c.spt")))
+        self.assertFalse(os.path.exists(self.path("m.spt")) or os.path.exists(self.path("t.spt")))
+        self.assertEqual(sorted(os.listdir(self.dir)), sorted(["a.spt", "c.spt", "broken.png", "in dir", "jobs.txt"]))
+
+    def test_bad_lists_are_refused_before_any_job_runs(self):
+        imgs = self.images()
+        out = self.path("o.spt")
+        good = f"{imgs[0]}\t{out}"
+        cases = {
+            "one field": [good, imgs[1]],
+            "three fields": [good, f"{imgs[1]}\t{self.path('x.spt')}\tmore"],
+            "stdin path": [good, f"-\t{self.path('x.spt')}"],
+            "empty output": [good, f"{imgs[1]}\t"],
+            "same output twice": [good, f"{imgs[1]}\t{self.path('.', 'o.spt')}"],
+            "output over an image": [good, f"{imgs[1]}\t{imgs[0]}"],
+            "output over its own image": [f"{imgs[1]}\t{imgs[1]}"],
+        }
+        for what, rows in cases.items():
+            lst = self.write_list(rows)
+            r = st("encode", "--batch", lst, check=False)
+            self.assertEqual(r.returncode, 64, what)
+            self.assertEqual(len(r.stderr.splitlines()), 1, what)
+            self.assertIn(f"{lst}:{len(rows)}:", r.stderr.decode(), what)
+            self.assertFalse(os.path.exists(out), what)
+        self.assertEqual(st("encode", "--batch", self.path("nope.txt"), check=False).returncode, 66)
+        self.assertEqual(st("encode", "--batch", self.write_list(["# nothing"]), check=False).returncode, 66)
+        # With --batch the jobs come from the list: no image or -o on the command line.
+        self.assertEqual(st("encode", "--batch", self.write_list([good]), imgs[1], check=False).returncode, 64)
+        self.assertEqual(st("encode", "--batch", self.write_list([good]), "-o", out, check=False).returncode, 64)
+        self.assertFalse(os.path.exists(out))
 
 
 class LayerSelection(Workdir):

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <future>
@@ -15,6 +14,7 @@
 #include "spt/container.hpp"
 #include "spt/edit.hpp"
 #include "spt/edit_batch.hpp"
+#include "spt/job_list.hpp"
 #include "spt/parallel.hpp"
 #include "spt/render_image.hpp"
 
@@ -42,15 +42,6 @@ spt::PlaneImage render(const spt::Document& doc, int threads) {
     spt::RenderOptions options;
     options.threads = threads;
     return spt::render_document(doc, options);
-}
-
-// --batch decides what the positional arguments are, so it is looked for before parsing.
-bool batch_requested(int argc, char** argv) {
-    for (int i = 1; i < argc; ++i) {
-        if (std::strcmp(argv[i], "--") == 0) return false;
-        if (std::strcmp(argv[i], "--batch") == 0 || std::strncmp(argv[i], "--batch=", 8) == 0) return true;
-    }
-    return false;
 }
 
 struct BatchOptions {
@@ -207,7 +198,7 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
 }  // namespace
 
 int main(int argc, char** argv) {
-    const bool batch = batch_requested(argc, argv);
+    const bool batch = spt::batch_requested(argc, argv);
     std::string input, output, render_path, list;
     std::vector<std::string> scripts;
     bool report = false, timing = false;
