@@ -787,8 +787,7 @@ StagedFile stage_file(const std::string& path, std::span<const std::uint8_t> byt
     // The rename makes a write atomic for readers and against a failing process; the fsyncs of
     // the file and its folder add durability against power loss. SPLINETREE_FSYNC=0 skips them
     // (scratch outputs, slow virtual disks).
-    const char* sync_env = std::getenv("SPLINETREE_FSYNC");
-    const bool durable = sync_env == nullptr || std::string(sync_env) != "0";
+    const bool durable = durable_writes();
     if (!write_all(fd, bytes.data(), bytes.size())) abandon(kExitIo, "write error");
     if (durable && ::fsync(fd) != 0) abandon(kExitIo, "fsync failed");
     if (::close(fd) != 0) {

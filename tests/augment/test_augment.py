@@ -224,5 +224,20 @@ class BadInput(Fixture):
         self.assertEqual(os.listdir(out), [])
 
 
+    def test_output_over_an_input_is_refused(self):
+        out = self.outdir("over")
+        victim = os.path.join(out, "v-0001.png")  # a container that the first variant's name would replace
+        with open(self.spt[0], "rb") as f:
+            original = f.read()
+        with open(victim, "wb") as f:
+            f.write(original)
+        p = run(tool("augment"), victim, "-o", os.path.join(out, "v"), "--count", 2, check=False)
+        self.assertEqual(p.returncode, 64, p.stderr)
+        self.assertIn("v-0001.png: -o names an input file", p.stderr)
+        with open(victim, "rb") as f:
+            self.assertEqual(f.read(), original)
+        self.assertEqual(os.listdir(out), ["v-0001.png"])
+
+
 if __name__ == "__main__":
     unittest.main()

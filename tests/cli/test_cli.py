@@ -13,7 +13,7 @@ from skimage import data, io
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "common"))
-from sptest import BIN, DATA, Workdir, st  # noqa: E402,F401
+from sptest import BIN, DATA, ROOT, Workdir, st  # noqa: E402,F401
 
 
 def read_bytes(path):
@@ -448,6 +448,71 @@ class StageOptionsAndImages(Workdir):
         self.assertEqual(levels, [0, 100])
 
 
+class ImageFormatLimits(Workdir):
+    """Inputs whose channels are not gray/RGB(A) are refused; outputs that cannot hold the image
+    (its depth, its alpha, a float range) are refused, not written with something lost."""
+
+    def fails(self, args, code, needle):
+        r = st(*args, check=False)
+        self.assertEqual(r.returncode, code, r.stderr)
+        self.assertEqual(r.stderr.decode().count("\n"), 1, r.stderr)
+        self.assertIn(needle, r.stderr.decode())
+
+    def test_channels_that_are_not_colour_are_refused(self):
+        import tifffile
+        g = (np.arange(48, dtype=np.uint8) * 5).reshape(6, 8)
+        a = np.where(np.arange(6)[:, None] < 3, 0, 255).astype(np.uint8) + np.zeros_like(g)
+        tifffile.imwrite(self.path("gray_alpha_extra.tif"), np.dstack([g, a, g // 2]), photometric="minisblack",
+                         extrasamples=[2, 0])
+        tifffile.imwrite(self.path("gray_2extra.tif"), np.dstack([g, g // 2, g // 3]), photometric="minisblack",
+                         extrasamples=[0, 0])
+        for name in ("gray_alpha_extra.tif", "gray_2extra.tif"):
+            self.fails(["tree", self.path(name), "-o", self.path("x.spt")], 65, name)
+        made = subprocess.run(["oiiotool", "--pattern", "constant:color=0.2,0.5,0.9", "8x6", "3", "--ch", "R,G,A=B",
+                               "-d", "half", "-o", self.path("rga.exr")], capture_output=True)
+        if made.returncode == 0:
+            self.fails(["tree", self.path("rga.exr"), "-o", self.path("x.spt")], 65, "with alpha and only two others")
+        self.assertFalse(os.path.exists(self.path("x.spt")))
+
+    def test_outputs_that_would_lose_something_are_refused(self):
+        from PIL import Image
+        ga = np.dstack([np.arange(64, dtype=np.uint8).reshape(8, 8) * 4, np.full((8, 8), 200, np.uint8)])
+        Image.fromarray(ga, "LA").save(self.path("ga.png"))
+        st("tree", self.path("ga.png"), "-q", "-o", self.path("ga.spt"))
+        io.imsave(self.path("g16.png"), (np.arange(64, dtype=np.uint16).reshape(8, 8) * 1000), check_contrast=False)
+        st("tree", self.path("g16.png"), "-q", "-o", self.path("g16.spt"))
+        import tifffile
+        tifffile.imwrite(self.path("wide.tif"), np.arange(48, dtype=np.float32).reshape(6, 8) * 2500)
+        st("tree", self.path("wide.tif"), "-q", "-o", self.path("wide.spt"))
+        for spt, out, needle in (("ga.spt", "ga.dpx", "alpha"),  # OIIO's DPX writer aborted on 2 channels
+                                 ("ga.spt", "ga.jpg", "alpha"),
+                                 ("g16.spt", "g16.bmp", "16-bit"),
+                                 ("wide.spt", "wide.hdr", "float"),
+                                 ("g16.spt", "g16.term", "makes no image file")):
+            self.fails(["reconstruct", self.path(spt), "--source", "tree", "-o", self.path(out)], 64, out)
+            self.fails(["reconstruct", self.path(spt), "--source", "tree", "-o", self.path(out)], 64, needle)
+        # What they can hold is written: EXR in 32-bit floats past the half range (it was +-inf).
+        st("reconstruct", self.path("wide.spt"), "--source", "tree", "-o", self.path("wide.exr"))
+        st("tree", self.path("wide.exr"), "-q", "-o", self.path("again.spt"))
+        st("reconstruct", self.path("g16.spt"), "--source", "tree", "-o", self.path("g16.tif"))
+        self.assertEqual(sorted(f for f in os.listdir(self.dir)),
+                         sorted(["ga.png", "ga.spt", "g16.png", "g16.spt", "wide.tif", "wide.spt", "wide.exr",
+                                 "again.spt", "g16.tif"]))
+
+    def test_inputs_that_are_not_regular_files(self):
+        self.fails(["tree", "-", "-o", self.path("x.spt")], 64, "stdin")
+        os.mkfifo(self.path("in.png"))
+        self.fails(["tree", self.path("in.png"), "-o", self.path("x.spt")], 66, "not a regular file")
+        self.fails(["tree", "/dev/zero", "-o", self.path("x.spt")], 66, "not a regular file")
+        # A folder as the image output, and a missing folder, are said of the output.
+        st("tree", os.path.join(ROOT, "examples", "figure2.png"), "--lossless", "-q", "-o", self.path("f.spt"))
+        os.mkdir(self.path("dir.png"))
+        self.fails(["reconstruct", self.path("f.spt"), "--source", "tree", "-o", self.path("dir.png")], 73,
+                   "dir.png: is a directory")
+        self.fails(["reconstruct", self.path("f.spt"), "--source", "tree", "-o", self.path("no", "x.png")], 73,
+                   self.path("no", "x.png") + ": cannot create: folder")
+
+
 class OutputPaths(Workdir):
     """Outputs land through symbolic links and into FIFOs and devices; they never replace them."""
 
@@ -568,7 +633,7 @@ class EncodeBatch(Workdir):
             # Per job its timing line then its summary, in list order; then the total.
             self.assertEqual(len(lines), 7, lines)
             for i, p in enumerate(imgs):
-                self.assertIn("fit", json.loads(lines[2 * i]))
+                self.assertEqual(json.loads(lines[2 * i])["input"], p)
                 self.assertTrue(lines[2 * i + 1].startswith(f"splinetree-encode: {p}: "), lines[2 * i + 1])
             self.assertIn("3 jobs done", lines[6])
             for i in range(len(imgs)):
@@ -650,6 +715,43 @@ class RealContainersMatchTheSchemas(Workdir):
 
 
 PINNED_CAMERA_LEVELS = None  # filled below from tests/cli/golden_levels.json
+
+
+class CommonCli(Workdir):
+    """What run_tool does for every tool: integer options, stdout errors, file names in JSON."""
+
+    def lossless(self):
+        spt = self.path("f.spt")
+        st("tree", os.path.join(ROOT, "examples", "figure2.png"), "--lossless", "-o", spt, "-q")
+        return spt
+
+    def test_integers_with_leading_zeros_are_decimal(self):
+        # CLI11 reads them with strtoll(base 0): 010 was octal 8, 09 an error.
+        spt = self.lossless()
+        at = json.loads(st("locate", spt, "010", "09", "--json").stdout)
+        self.assertEqual((at["x"], at["y"]), (10, 9))
+        self.assertEqual(st("inspect", spt, "--node", "0005").stdout, st("inspect", spt, "--node", "5").stdout)
+        for big in ("18446744073709551616", "99999999999999999999"):
+            r = st("inspect", spt, "--node", big, check=False)
+            self.assertEqual(r.returncode, 64)
+            self.assertIn(big, r.stderr.decode())
+
+    @unittest.skipUnless(os.path.exists("/dev/full"), "no /dev/full")
+    def test_a_failed_stdout_write_is_an_error(self):
+        spt = self.lossless()
+        for args in (["inspect", spt, "--json"], ["inspect", spt, "--node", "1"], ["locate", spt, "1", "1", "--json"]):
+            with open("/dev/full", "wb") as full:
+                r = subprocess.run([os.path.join(BIN, "splinetree"), *args], stdout=full, stderr=subprocess.PIPE)
+            self.assertEqual(r.returncode, 74, args)
+            self.assertIn(b"<stdout>: write error", r.stderr)
+
+    def test_json_lines_take_file_names_that_are_not_utf8(self):
+        spt = self.lossless()
+        odd = os.path.join(os.fsencode(self.dir), b"bad\xffname.spt")
+        os.rename(spt, odd)
+        r = subprocess.run([os.path.join(BIN, "splinetree"), "locate", odd, "1", "1", "--json"], capture_output=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(json.loads(r.stdout)["x"], 1)
 
 
 class FrontCommand(unittest.TestCase):

@@ -6,4 +6,4 @@ gtest_discover_tests(icicle_tests TEST_PREFIX icicle. DISCOVERY_TIMEOUT 60)
 
 # End-to-end (Python + numpy/scipy/scikit-image as the independent side); needs the stage
 # executables in build/bin (tree, skeletonize, fit-splines, encode, reconstruct, icicle, locate).
-spt_add_python_tests(icicle test_icicle Figure2 LayoutFromSvg Locate BadInput RemovedAfterEdit Determinism)
+spt_add_python_tests(icicle test_icicle Figure2 LayoutFromSvg Locate BadInput RemovedAfterEdit EditedLevels Determinism)

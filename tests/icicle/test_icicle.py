@@ -388,6 +388,47 @@ class RemovedAfterEdit(Workdir):
         self.assertEqual([n["removed"] for n in chain], [False] * 4, "the key is there without edits too")
 
 
+@unittest.skipUnless(os.path.exists(os.path.join(BIN, "splinetree-edit")), "splinetree-edit not built")
+class EditedLevels(Workdir):
+    """A node set below its parent's level by `edit` has a bar of no height: neither it nor its
+    subtree reaches into its ancestors' bars (they were drawn across them)."""
+
+    def test_no_bar_overlaps_an_ancestor(self):
+        spt, edited = self.path("f.spt"), self.path("e.spt")
+        tool("encode", FIGURE2, "-o", spt, "--preset", "paper", "-q")
+        _, before, _, _ = svg_nodes_of(self, spt)
+        deep = max((v for v in before if before[v]["parent"] not in (None, 0)), key=lambda v: before[v]["level"])
+        parent = before[deep]["parent"]
+        with open(self.path("sl.json"), "w") as f:
+            json.dump({"splinetree_edit": 1, "operations": [
+                {"op": "set_level", "nodes": {"ids": [parent]}, "level": 0}]}, f)
+        tool("edit", spt, self.path("sl.json"), "-o", edited, "-q")
+        _, nodes, _, folded = svg_nodes_of(self, edited)
+        self.assertNotIn(parent, nodes)  # no height: folded into the bar above it
+        self.assertIn(parent, folded)
+        self.assertEqual(nodes[deep]["y0"], nodes[before[parent]["parent"]]["y1"])
+        self.assertGreater(nodes[deep]["y1"], nodes[deep]["y0"])
+        rects = list(nodes.items())
+        for i, (u, a) in enumerate(rects):  # no two bars share a pixel
+            for v, b in rects[i + 1:]:
+                self.assertFalse(min(a["x1"], b["x1"]) > max(a["x0"], b["x0"]) and
+                                 min(a["y1"], b["y1"]) > max(a["y0"], b["y0"]), (u, v))
+
+    def test_with_image_error_names_the_output(self):
+        spt = self.path("f.spt")
+        tool("encode", FIGURE2, "-o", spt, "--preset", "paper", "-q")
+        r = tool("icicle", spt, "-o", self.path("no", "o.svg"), "--with-image", check=False)
+        self.assertEqual(r.returncode, 73)
+        self.assertIn(self.path("no", "o.svg") + ": cannot create", r.stderr.decode())
+        self.assertEqual(os.listdir(self.dir), ["f.spt"])
+
+
+def svg_nodes_of(case, spt):
+    out = case.path("plot.svg")
+    tool("icicle", spt, "-o", out, "-q")
+    return svg_nodes(out)
+
+
 class Determinism(Workdir):
     def test_same_bytes(self):
         crop = self.path("crop.png")

@@ -5,13 +5,6 @@
 #include "spt/container.hpp"
 #include "spt/inspect.hpp"
 
-namespace {
-// JSON text of j; bytes that are not UTF-8 (a damaged edit history) print as U+FFFD.
-std::string shown(const nlohmann::json& j, int indent) {
-    return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-}  // namespace
-
 int main(int argc, char** argv) {
     std::string file;
     bool json = false;
@@ -33,20 +26,20 @@ int main(int argc, char** argv) {
             const spt::ContainerInfo info = spt::list_chunks(bytes, name);
             const spt::Document doc = spt::deserialize(bytes, name);
             if (raw_meta) {
-                std::cout << shown(spt::container_meta_json(doc), json ? 2 : -1) << "\n";
+                std::cout << spt::json_line(spt::container_meta_json(doc), json ? 2 : -1) << "\n";
                 return;
             }
             if (node >= 0) {
                 if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
                 spt::naming_file(name, [&] {
                     const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);
-                    if (json) std::cout << shown(spt::inspect_node(doc, c, static_cast<std::uint64_t>(node)), 2) << "\n";
+                    if (json) std::cout << spt::json_line(spt::inspect_node(doc, c, static_cast<std::uint64_t>(node)), 2) << "\n";
                     else std::cout << spt::inspect_node_text(doc, c, static_cast<std::uint64_t>(node));
                 });
                 return;
             }
             if (!channel.empty()) spt::naming_file(name, [&] { return spt::resolve_channel(doc, channel); });  // validate the name
-            if (json) std::cout << shown(spt::inspect_summary(doc, info), 2) << "\n";
+            if (json) std::cout << spt::json_line(spt::inspect_summary(doc, info), 2) << "\n";
             else std::cout << spt::inspect_summary_text(doc, info);
         });
 }

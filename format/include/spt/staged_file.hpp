@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -19,6 +20,13 @@
 #include "spt/errors.hpp"
 
 namespace spt {
+
+// Whether writes are made durable (file and folder fsynced): yes unless SPLINETREE_FSYNC=0
+// (scratch outputs, slow virtual disks).
+inline bool durable_writes() {
+    const char* env = std::getenv("SPLINETREE_FSYNC");
+    return env == nullptr || std::string(env) != "0";
+}
 
 struct StagedFile {
     std::string temp;    // the complete file, in the target's folder (so the rename is atomic)

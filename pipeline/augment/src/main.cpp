@@ -4,7 +4,10 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <set>
 #include <sstream>
+
+#include <sys/stat.h>
 
 #include "spt/augment.hpp"
 #include "spt/channel_option.hpp"
@@ -159,21 +162,32 @@ int main(int argc, char** argv) {
                 stems[i] = fs::path(inputs[i]).stem().string();
                 name_hash[i] = spt::fnv1a64(stems[i].data(), stems[i].size());
             }
-            std::vector<std::string> outputs;
-            for (std::size_t i = 0; i < inputs.size(); ++i)
-                for (std::size_t k = 1; k <= count; ++k) outputs.push_back(output_name(prefix, stems[i], k, count));
             for (std::size_t a = 0; a + 1 < inputs.size(); ++a)
                 for (std::size_t b = a + 1; b < inputs.size(); ++b)
                     if (output_name(prefix, stems[a], 1, count) == output_name(prefix, stems[b], 1, count))
                         spt::fail(spt::kExitUsage, inputs[a] + " and " + inputs[b] + " would write the same files " +
                                                        output_name(prefix, stems[a], 1, count) + " ...");
-            for (const auto& out : outputs) {
-                const fs::path dir = fs::path(out).parent_path();
+            // An input's variants share a directory: checked before any of the names is made.
+            for (std::size_t i = 0; i < (templated ? inputs.size() : 1); ++i) {
+                const std::string first = output_name(prefix, stems[i], 1, count);
+                const fs::path dir = fs::path(first).parent_path();
                 std::error_code ec;
                 if (!dir.empty() && !fs::is_directory(dir, ec))
-                    spt::fail(spt::kExitCantCreate, out + ": directory " + dir.string() + " does not exist");
-                if (!templated) break;
+                    spt::fail(spt::kExitCantCreate, first + ": directory " + dir.string() + " does not exist");
             }
+            std::set<std::pair<dev_t, ino_t>> input_files;
+            for (const auto& in : inputs) {
+                struct stat st {};
+                if (::stat(in.c_str(), &st) == 0) input_files.emplace(st.st_dev, st.st_ino);
+            }
+            std::vector<std::string> outputs;
+            for (std::size_t i = 0; i < inputs.size(); ++i)
+                for (std::size_t k = 1; k <= count; ++k) {
+                    outputs.push_back(output_name(prefix, stems[i], k, count));
+                    struct stat st {};
+                    if (::stat(outputs.back().c_str(), &st) == 0 && input_files.count({st.st_dev, st.st_ino}) != 0)
+                        spt::fail(spt::kExitUsage, outputs.back() + ": -o names an input file (it would be replaced)");
+                }
             const double read_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 
             // One work item per (input, variant); every item writes only its own file.
@@ -217,7 +231,7 @@ int main(int argc, char** argv) {
                 throw;
             }
             const double gen_ms = std::chrono::duration<double, std::milli>(Clock::now() - gen_start).count();
-            if (timing) std::cerr << nlohmann::json{{"read", read_ms}, {"generate", gen_ms}, {"images", items}}.dump() << "\n";
+            if (timing) std::cerr << spt::json_line({{"read", read_ms}, {"generate", gen_ms}, {"images", items}}) << "\n";
             if (!common.quiet)
                 std::cerr << "splinetree-augment: " << items << " images from " << inputs.size() << " input"
                           << (inputs.size() == 1 ? "" : "s") << " (" << outputs.front() << " ...)\n";

@@ -22,10 +22,13 @@ namespace spt {
 namespace {
 
 void require_input_file(const std::string& path) {
+    if (path == "-") fail(kExitUsage, "images cannot be read from stdin ('-'): give a file");
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
     if (ec || !std::filesystem::exists(status)) fail(kExitNoInput, path + ": no such file");
     if (std::filesystem::is_directory(status)) fail(kExitNoInput, path + ": is a directory, not an image");
+    // A pipe or a device would block or never end in the readers, which seek.
+    if (!std::filesystem::is_regular_file(status)) fail(kExitNoInput, path + ": not a regular file (a pipe or a device)");
     // Unreadable (permissions): say so, with the input exit code, before a reader calls it no image.
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) fail(kExitNoInput, path + ": cannot open: " + std::strerror(errno));
@@ -159,15 +162,28 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     suffix += unique_temp_suffix();
     suffix += target.extension().string();
     const fs::path temp = place.temp_folder / temp_file_name(target.stem().string(), suffix);
+    // Said of the output, before the writer names its temporary.
+    std::error_code ec;
+    if (fs::is_directory(target, ec)) fail(kExitCantCreate, path + ": is a directory");
+    if (!fs::is_directory(place.temp_folder, ec))
+        fail(kExitCantCreate, path + ": cannot create: folder " + place.temp_folder.string() + " does not exist");
+    const bool durable = durable_writes() && !place.through;
     try {
         backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
                         last_is_alpha);
+        // Durable like a container: the image's bytes before its rename, the folder after it.
+        if (durable) {
+            const int fd = ::open(temp.c_str(), O_RDONLY | O_CLOEXEC);
+            const bool synced = fd >= 0 && ::fsync(fd) == 0;
+            const int err = errno;
+            if (fd >= 0) ::close(fd);
+            if (!synced) fail(kExitIo, path + ": fsync failed: " + std::strerror(err));
+        }
     } catch (...) {
-        std::error_code ec;
         fs::remove(temp, ec);
         throw;
     }
-    return StagedFile{temp.string(), target.string(), std::string(), place.through};
+    return StagedFile{temp.string(), target.string(), durable ? place.temp_folder.string() : std::string(), place.through};
 }
 
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,

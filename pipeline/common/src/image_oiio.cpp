@@ -148,6 +148,15 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
                      spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 5 || names.starts_with("ink")))
         fail(kExitData, path + ": CMYK images are not supported; convert to RGB first");
 
+    // Three or four samples are colour only when they are: a gray TIFF's extra samples, or a
+    // marked alpha among three channels, would otherwise pass for G and B.
+    const int photometric = spec.get_int_attribute("tiff:PhotometricInterpretation", -1);
+    if ((nch >= 3 && (photometric == 0 || photometric == 1)) || (nch == 3 && spec.alpha_channel >= 0))
+        fail(kExitData, path + ": " + std::to_string(nch) + " channels (" + names + ") " +
+                            (nch == 3 && spec.alpha_channel >= 0 ? "with alpha and only two others"
+                                                                 : "of a gray image with extra samples") +
+                            ": supported are gray, gray+alpha, RGB and RGBA");
+
     image.width = static_cast<std::uint32_t>(spec.width);
     image.height = static_cast<std::uint32_t>(spec.height);
     image.channels = nch;
@@ -224,19 +233,43 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     input->close();
 }
 
+// An output format that cannot hold the image is refused, never written with something lost:
+// PNG, TIFF and EXR hold every image splinetree makes; the other writers only 8-bit images
+// without alpha (their own compression aside), and float images only EXR. A writer that makes
+// no file (the terminal viewer) is refused too, and so is gray+alpha outside PNG, TIFF and EXR:
+// OpenImageIO's DPX writer aborts the process on two channels.
+void check_writable(const std::string& writer, const std::string& shown, int channels,
+                    std::uint8_t bit_depth, bool has_alpha, bool from_float) {
+    const bool full = writer == "png" || writer == "tiff" || writer == "openexr";
+    const std::string use = " (write .png, .tif or .exr)";
+    if (writer == "term" || writer == "null") fail(kExitUsage, shown + ": the " + writer + " writer makes no image file");
+    if (full) return;
+    if (from_float) fail(kExitUsage, shown + ": a float image needs .exr (" + writer + " would clip its range)");
+    if (has_alpha || channels == 2 || channels == 4)
+        fail(kExitUsage, shown + ": " + writer + " output would drop or garble the alpha channel" + use);
+    if (bit_depth == 16) {
+        // OpenImageIO before 2.5 garbles 16-bit PNM samples on write (most pixels off, some by
+        // the full range).
+        if (writer == "pnm" && OIIO::openimageio_version() < 20500)
+            fail(kExitUsage, shown + ": 16-bit PNM output is lossy in OpenImageIO " + OIIO_VERSION_STRING +
+                                 " (its writer garbles the samples): write PNG or TIFF for 16 bits");
+        if (writer != "pnm" && writer != "sgi" && writer != "dpx")
+            fail(kExitUsage, shown + ": " + writer + " output would cut the 16-bit samples to 8 bits" + use);
+    }
+}
+
 void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
                double float_hi, bool from_float, bool last_is_alpha) {
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
-    const bool is_float_format = std::string(output->format_name()) == "openexr";
-    // OpenImageIO before 2.5 garbles 16-bit PNM samples on write (most pixels off, some by the
-    // full range): refused rather than written wrong.
-    if (bit_depth == 16 && std::string(output->format_name()) == "pnm" && OIIO::openimageio_version() < 20500)
-        fail(kExitUsage, shown + ": 16-bit PNM output is lossy in OpenImageIO " + OIIO_VERSION_STRING +
-                             " (its writer garbles the samples): write PNG or TIFF for 16 bits");
+    const std::string writer = output->format_name();
+    check_writable(writer, shown, channels, bit_depth, last_is_alpha, from_float);
+    const bool is_float_format = writer == "openexr";
     const int max_value = bit_depth == 8 ? 255 : 65535;
-    OIIO::TypeDesc type = is_float_format ? OIIO::TypeDesc::HALF
+    // Half floats end at 65504: a wider float range is written in 32-bit floats.
+    const bool wide = from_float && std::max(std::abs(float_lo), std::abs(float_hi)) > 65504.0;
+    OIIO::TypeDesc type = is_float_format ? (wide ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF)
                                           : (bit_depth == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
     OIIO::ImageSpec spec(int(width), int(height), channels, type);
     if (last_is_alpha) spec.alpha_channel = channels - 1;
@@ -252,7 +285,6 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     // The TIFF and EXR writers stamp the current time unless given one: the same render would
     // differ byte for byte from run to run. The time is SOURCE_DATE_EPOCH's when set (the
     // reproducible-builds convention), else the epoch. (Other writers add none unless given one.)
-    const std::string writer = output->format_name();
     if (writer == "tiff" || writer == "openexr") spec.attribute("DateTime", reproducible_date_time());
     if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
     bool ok;

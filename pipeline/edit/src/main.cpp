@@ -69,7 +69,7 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
                 for (const auto& r : reports) {
                     nlohmann::json line = report_line(script, r);
                     line["input"] = job.input;
-                    std::cout << line.dump() << "\n";
+                    std::cout << spt::json_line(line) << "\n";
                 }
         }
         const double edit_ms = ms_since(start);
@@ -98,9 +98,9 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
                 staged->clear();
                 const double commit_ms = ms_since(start);
                 if (o.timing)
-                    std::cerr << nlohmann::json{{"input", job.input}, {"read", read_ms}, {"edit", edit_ms},
+                    std::cerr << spt::json_line({{"input", job.input}, {"read", read_ms}, {"edit", edit_ms},
                                                 {"write", write_ms + commit_ms}, {"render", render_ms},
-                                                {"write_image", image_ms}}.dump() << "\n";
+                                                {"write_image", image_ms}}) << "\n";
             } catch (...) {
                 for (const auto& f : *staged) spt::discard_staged(f);
                 throw;
@@ -244,7 +244,7 @@ int main(int argc, char** argv) {
             for (const auto& script : parsed) {
                 const auto reports = spt::edit::apply_script(doc, script, sources);
                 if (report)
-                    for (const auto& r : reports) std::cout << report_line(script, r).dump() << "\n";
+                    for (const auto& r : reports) std::cout << spt::json_line(report_line(script, r)) << "\n";
             }
             const double edit_ms = ms_since(start);
 
@@ -281,7 +281,7 @@ int main(int argc, char** argv) {
             }
             spt::commit_together(staged);
             if (timing)
-                std::cerr << nlohmann::json{{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
-                                            {"write_image", image_ms}}.dump() << "\n";
+                std::cerr << spt::json_line({{"read", read_ms}, {"edit", edit_ms}, {"write", write_ms}, {"render", render_ms},
+                                            {"write_image", image_ms}}) << "\n";
         });
 }

@@ -24,7 +24,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct Options {
-    bool timing = false, quiet = false;
+    bool timing = false, quiet = false, batch = false;  // batch: timing lines name their image
 };
 
 // One image: encode, write (staged under a temporary name, renamed when complete). Returns
@@ -38,9 +38,12 @@ std::string encode_one(const std::string& input, const std::string& output, cons
     spt::write_container(doc, output, threads);
     const double write_ms = std::chrono::duration<double, std::milli>(Clock::now() - write_start).count();
     std::string text;
-    if (o.timing)
-        text += nlohmann::json{{"read", t.read_ms}, {"tree", t.tree_ms}, {"skeletonize", t.skeletonize_ms},
-                               {"fit", t.fit_ms}, {"pack", t.pack_ms}, {"write", write_ms}}.dump() + "\n";
+    if (o.timing) {
+        nlohmann::json line{{"read", t.read_ms}, {"tree", t.tree_ms}, {"skeletonize", t.skeletonize_ms},
+                            {"fit", t.fit_ms}, {"pack", t.pack_ms}, {"write", write_ms}};
+        if (o.batch) line["input"] = input;
+        text += spt::json_line(line) + "\n";
+    }
     if (!o.quiet) {
         text += "splinetree-encode: " + input + ":";
         for (const auto& c : doc.channels)
@@ -166,6 +169,7 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             o.quiet = common.quiet;
+            o.batch = batch;
             // --lossless promises the input's samples back: the preset's filters, which merge
             // nodes, apply only when asked for on the command line.
             if (params.tree.params.lossless) {

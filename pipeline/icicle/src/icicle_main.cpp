@@ -145,15 +145,19 @@ int main(int argc, char** argv) {
                     const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
                     const std::string tmp =
                         (dir / ("." + target.filename().string() + ".image" + std::to_string(::getpid()) + ".png")).string();
+                    std::error_code ec;
+                    if (!fs::is_directory(dir, ec))
+                        spt::fail(spt::kExitCantCreate, output + ": cannot create: directory " + dir.string() + " does not exist");
                     try {
                         spt::write_image(tmp, doc.width, doc.height, 3, 8, widen(image));
                         png64 = spt::base64_encode(spt::read_file_bytes(tmp));
+                    } catch (const spt::Error& e) {
+                        fs::remove(tmp, ec);
+                        spt::fail(e.exit_code, output + ": cannot write its image part (" + e.what() + ")");
                     } catch (...) {
-                        std::error_code ec;
                         fs::remove(tmp, ec);
                         throw;
                     }
-                    std::error_code ec;
                     fs::remove(tmp, ec);
                 }
                 const std::string svg = spt::icicle_svg_document(scene, channel, png64, sw, sh);

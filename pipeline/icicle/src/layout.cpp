@@ -113,8 +113,10 @@ IcicleLayout layout_icicle(const NodeArrays& t, TreeKind kind, std::uint32_t top
             L.x0[c] = k == L.order_offset[p] ? L.x0[p] : L.x1[L.order[k - 1]];
             cumulative += t.area[c];
             L.x1[c] = L.x0[p] + scale * double(cumulative);
+            // An edit can set a node's level beyond its parent's (set_level): its bar then has
+            // no height, so that it and its subtree never reach into its ancestors' bars.
             L.y0[c] = y_parent;
-            L.y1[c] = L.y_of_level(t.level[c]);
+            L.y1[c] = std::max(y_parent, L.y_of_level(t.level[c]));
         }
     }
     return L;

@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
                         nodes.push_back(n);
                     }
                     out["chain"] = nodes;
-                    std::cout << out.dump() << "\n";
+                    std::cout << spt::json_line(out) << "\n";
                 } else {
                     if (!common.quiet)
                         std::cout << input << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("

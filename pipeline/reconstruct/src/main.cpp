@@ -145,6 +145,6 @@ int main(int argc, char** argv) {
             }
             const double write_ms = ms_since(start);
             if (timing)
-                std::cerr << nlohmann::json{{"decode", decode_ms}, {"render", render_ms}, {"write", write_ms}}.dump() << "\n";
+                std::cerr << spt::json_line({{"decode", decode_ms}, {"render", render_ms}, {"write", write_ms}}) << "\n";
         });
 }

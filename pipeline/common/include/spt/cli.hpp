@@ -4,7 +4,9 @@
 
 #include <malloc.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <iostream>
 #include <new>
@@ -12,6 +14,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "spt/cli_checks.hpp"
 #include "spt/errors.hpp"
@@ -66,6 +69,39 @@ inline Failure current_failure() {
     }
 }
 
+// CLI11 2.1 reads integers with strtoll(base 0): "010" would be octal 8, "09" an error, and a
+// number past 64 bits would be clamped. Every integer option reads decimal digits as decimal
+// (leading zeros dropped) and refuses one too large for 64 bits; the option's own type and
+// range checks follow.
+inline void read_integers_as_decimal(CLI::App& app) {
+    for (CLI::Option* option : app.get_options()) {
+        const std::string type = option->get_type_name();
+        const bool is_unsigned = type.starts_with("UINT");
+        if (!is_unsigned && !type.starts_with("INT")) continue;
+        option->transform(CLI::Validator(
+            [is_unsigned](std::string& value) -> std::string {
+                const std::size_t sign = !value.empty() && (value[0] == '-' || value[0] == '+') ? 1 : 0;
+                if (sign == value.size() || value.find_first_not_of("0123456789", sign) != std::string::npos)
+                    return {};  // not plain digits: CLI11's own reading (0x hex) or its error
+                const std::size_t first = value.find_first_not_of('0', sign);
+                const std::string digits = first == std::string::npos ? "0" : value.substr(first);
+                const std::string limit = is_unsigned ? "18446744073709551615"
+                                          : value[0] == '-' ? "9223372036854775808" : "9223372036854775807";
+                if (digits.size() > limit.size() || (digits.size() == limit.size() && digits > limit))
+                    return "value " + value + " is out of range";
+                value = value.substr(0, sign) + digits;
+                return {};
+            },
+            "", "decimal"));
+    }
+}
+
+// A JSON value as one line of output; bytes that are not UTF-8 (in a file name) are replaced,
+// not thrown on.
+inline std::string json_line(const nlohmann::json& value, int indent = -1) {
+    return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 // Runs a tool: `setup` declares its options on the app, `run` does the work after parsing.
 inline int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
                     const std::function<void(CLI::App&, CommonOptions&)>& setup,
@@ -79,6 +115,7 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
     bool check_only = false;
     app.add_flag("--check-options", check_only)->group("");
     setup(app, common);
+    read_integers_as_decimal(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -93,6 +130,9 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
     keep_freed_memory();
     try {
         run(common);
+        // What went to stdout (a report, JSON lines) must have arrived, or the run failed.
+        errno = 0;
+        if (!std::cout.flush()) fail(kExitIo, std::string("<stdout>: write error") + (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
     } catch (const std::exception&) {
         const Failure f = current_failure();
         std::cerr << "splinetree-" << tool << ": " << f.message << "\n";
