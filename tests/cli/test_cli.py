@@ -508,7 +508,7 @@ class ImageFormatLimits(Workdir):
         st("tree", os.path.join(ROOT, "examples", "figure2.png"), "--lossless", "-q", "-o", self.path("f.spt"))
         os.mkdir(self.path("dir.png"))
         self.fails(["reconstruct", self.path("f.spt"), "--source", "tree", "-o", self.path("dir.png")], 73,
-                   "dir.png: is a directory")
+                   "dir.png: is a folder")
         self.fails(["reconstruct", self.path("f.spt"), "--source", "tree", "-o", self.path("no", "x.png")], 73,
                    self.path("no", "x.png") + ": cannot create: folder")
 

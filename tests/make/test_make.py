@@ -10,6 +10,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
@@ -83,6 +84,24 @@ class Workdir(sptest.Workdir):
             json.dump(doc, f)
         return p
 
+    def private_bin(self, wrapped):
+        """A bin folder with a copy of splinetree-make (it looks for its stages beside itself), the
+        other tools linked, and the stages in `wrapped` ({tool: shell lines}) replaced by a script
+        that runs those lines, then the real tool. Returns the driver's path."""
+        bin_dir = self.path("pbin")
+        os.makedirs(bin_dir)
+        shutil.copy(MAKE, bin_dir)
+        for name in os.listdir(BIN):
+            target = os.path.join(bin_dir, name)
+            if name.startswith("splinetree-") and not os.path.exists(target):
+                if name in wrapped:
+                    with open(target, "w") as f:
+                        f.write(f"#!/bin/sh\n{wrapped[name]}\nexec {os.path.join(BIN, name)} \"$@\"\n")
+                    os.chmod(target, 0o755)
+                else:
+                    os.symlink(os.path.join(BIN, name), target)
+        return os.path.join(bin_dir, "splinetree-make")
+
 
 class SecondRunDoesNothing(Workdir):
     def test_short_form_then_rerun(self):
@@ -104,6 +123,31 @@ class SecondRunDoesNothing(Workdir):
         self.assertEqual(ran_lines(third.stderr), [])
         self.assertIn("1 outputs restored", third.stderr)
         self.assertTrue(os.path.exists(self.path("out", "coins.spt")))
+
+
+    def test_a_cached_run_starts_no_process(self):
+        log = self.path("encode.log")
+        driver = self.private_bin({"splinetree-encode": f'echo "$*" >> {log}'})
+        write_images(self.path("img"), NAMES[:1])
+        args = [driver, self.path("img"), "--out", self.path("out"), "--preset", "compact"]
+        subprocess.run(args + ["-q"], check=True)
+        os.remove(log)
+        second = subprocess.run(args, capture_output=True, text=True, check=True)
+        self.assertIn("nothing to do", second.stderr)
+        self.assertFalse(os.path.exists(log), "a cached run ran splinetree-encode (the option check, once per option set)")
+
+    def test_a_malformed_tools_memo_is_probed_again(self):
+        write_images(self.path("img"), NAMES[:1])
+        args = [self.path("img"), "--out", self.path("out"), "--preset", "compact"]
+        make(*args, "-q")
+        memo = self.path("out", ".splinetree-cache", "v1", "tools.json")
+        encode = os.path.join(BIN, "splinetree-encode")
+        for text in (json.dumps({encode: {"stamp": 1}}), json.dumps({encode: [1]}), json.dumps([]), "{"):
+            with open(memo, "w") as f:
+                f.write(text)
+            r = make(*args, check=False)
+            self.assertEqual(r.returncode, 0, f"{text}: {r.stderr}")
+            self.assertIn("nothing to do", r.stderr)
 
 
 class ParameterChange(Workdir):
@@ -174,6 +218,28 @@ class CorruptImage(Workdir):
         self.assertEqual(r.returncode, 65)
 
 
+    def test_a_failed_image_leaves_no_stale_outputs(self):
+        write_images(self.path("img"), NAMES[:2])
+        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
+               "outputs": {"rebuilt": True, "report": "r.html"}}
+        make(self.manifest(doc), "-q")
+        camera = ["camera.spt", "camera.rebuilt.png", "r_files/camera.input.png", "r_files/camera.rebuilt.png"]
+        self.assertTrue(set(camera) <= set(outputs(self.path("out"))))
+        with open(self.path("img", "camera.png"), "wb") as f:
+            f.write(b"junk\n")
+        r = make(self.manifest(doc), check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("removed stale output " + self.path("out", "camera.spt"), r.stderr)
+        left = outputs(self.path("out"))
+        self.assertEqual([f for f in camera if f in left], [])
+        self.assertIn("coins.spt", left)
+        with open(self.path("out", "r.json")) as f:
+            rep = {e["name"]: e for e in json.load(f)["images"]}
+        self.assertEqual(rep["camera"]["status"], "failed")
+        self.assertNotIn("container", rep["camera"])
+        self.assertEqual(rep["coins"]["status"], "ok")
+
+
 class KillAndResume(Workdir):
     def test_kill_9_then_rerun_is_byte_identical(self):
         write_images(self.path("img"), NAMES[:3], size=96)
@@ -227,6 +293,19 @@ class Shards(Workdir):
             self.assertEqual(make(m, "--shard", bad, check=False).returncode, 64, bad)
 
 
+    def test_shards_compute_the_report_steps(self):
+        write_images(self.path("img"), NAMES[:2])
+        args = [self.path("img"), "--out", self.path("out"), "--preset", "compact", "--report", "r.html"]
+        for shard in ("0/2", "1/2"):
+            make(*args, "--shard", shard, "-q")
+        self.assertFalse(os.path.exists(self.path("out", "r.html")))
+        whole = make(*args)
+        self.assertEqual(ran_lines(whole.stderr), [])
+        self.assertIn("nothing to do", whole.stderr)
+        with open(self.path("out", "r.json")) as f:
+            self.assertEqual([e["status"] for e in json.load(f)["images"]], ["ok", "ok"])
+
+
 class ConcurrentDrivers(Workdir):
     def test_two_drivers_one_cache(self):
         write_images(self.path("img"), NAMES[:2])
@@ -275,6 +354,34 @@ class Report(Workdir):
         self.assertIn("SSIM", html)
         again = make(self.manifest(doc), "-j2")
         self.assertIn("nothing to do", again.stderr)
+
+
+    def test_a_report_never_overwrites_an_output(self):
+        write_images(self.path("img"), NAMES[:1])
+        args = [self.path("img", "camera.png"), "--out", self.path("out"), "--preset", "compact"]
+        make(*args, "-q")
+        before = open(self.path("out", "camera.spt"), "rb").read()
+        for report in ("camera.spt", self.path("out", "camera.spt"), "r.json", self.path("img", "camera.png")):
+            r = make(*args, "--report", report, check=False)
+            self.assertEqual(r.returncode, 64, f"{report}: {r.stderr}")
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertEqual(ran_lines(r.stderr), [])
+        self.assertIn("would overwrite the output", make(*args, "--report", "camera.spt", check=False).stderr)
+        self.assertEqual(open(self.path("out", "camera.spt"), "rb").read(), before)
+        self.assertEqual(outputs(self.path("out")), ["camera.spt"])
+
+    def test_a_report_on_another_filesystem(self):
+        if not os.path.isdir("/dev/shm") or os.stat("/dev/shm").st_dev == os.stat(self.dir).st_dev:
+            self.skipTest("no second filesystem (/dev/shm) to write the report to")
+        write_images(self.path("img"), NAMES[:1])
+        with tempfile.TemporaryDirectory(dir="/dev/shm") as elsewhere:
+            args = [self.path("img"), "--out", self.path("out"), "--preset", "compact", "--report",
+                    os.path.join(elsewhere, "r.html")]
+            make(*args, "-q")
+            self.assertIn("nothing to do", make(*args).stderr)
+            files = sorted(os.listdir(os.path.join(elsewhere, "r_files")))
+            self.assertTrue({"camera.input.png", "camera.rebuilt.png"} <= set(files), files)
+            self.assertEqual([f for f in files if f.startswith(".")], [])
 
 
 class Ssim(Workdir):
@@ -445,6 +552,84 @@ class InputsAndIdentity(Workdir):
         self.assertEqual(r.returncode, 73)
         self.assertIn("cannot rename into place: Is a directory", r.stderr)
         self.assertNotIn("splinetree-make: splinetree-make:", r.stderr)
+
+
+    def test_a_manifest_folder_with_glob_characters(self):
+        write_images(self.path("proj[1]", "photos"), ["camera"])
+        write_images(self.path("proj1", "photos"), ["coins"])
+        m = self.path("proj[1]", "m.json")
+        with open(m, "w") as f:
+            json.dump({"inputs": [{"glob": "photos/*.png"}, "photos/[c]*.png"], "encode": {"preset": "compact"}}, f)
+        r = make(m, "-n")
+        self.assertIn("1 step would run", r.stdout)
+        self.assertIn("proj[1]/photos/camera.png", r.stdout)
+        self.assertNotIn("coins", r.stdout)
+
+    def test_names_starting_with_a_dash(self):
+        write_images(self.dir, ["camera"])
+        os.rename(self.path("camera.png"), self.path("-camera.png"))
+        doc = {"inputs": ["-camera.png"], "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
+        if os.path.exists(os.path.join(BIN, "splinetree-edit")):
+            with open(self.path("-e.json"), "w") as f:
+                json.dump({"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"where": {"area": [None, 10]}}}]}, f)
+            doc["edits"] = ["-e.json"]
+        self.manifest(doc, "m.json")
+        r = make("m.json", "--cache", "-cache", cwd=self.dir, check=False)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(outputs(self.path("out")), ["-camera.rebuilt.png", "-camera.spt"])
+
+    def test_globs_take_files_only(self):
+        write_images(self.path("ph"), NAMES[:2])
+        for _ in range(2):  # the second run's glob matches the output folder ph/out
+            r = make(self.path("ph", "*"), "--out", self.path("ph", "out"), "--preset", "compact", check=False)
+            self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("nothing to do: all 2 steps up to date", r.stderr)
+
+    def test_one_file_by_two_spellings(self):
+        write_images(self.path("ph"), NAMES[:2])
+        doc = {"inputs": ["ph/", {"path": self.path("ph", "camera.png"), "encode": {"tolerance": 0.5}},
+                          "./ph/../ph/coins.png"], "encode": {"preset": "compact"}}
+        self.manifest(doc)
+        r = make("pipeline.json", "-n", cwd=self.dir, check=False)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("2 steps would run", r.stdout)
+        # The later entry's options apply to the image, which keeps its first spelling.
+        doc["inputs"][1]["encode"]["tolerance"] = "abc"
+        self.manifest(doc)
+        r = make("pipeline.json", "-n", cwd=self.dir, check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("encode options of ph/camera.png", r.stderr)
+
+    def test_missing_folders(self):
+        r = make("photos/", "scans/", "--out", "out", cwd=self.dir, check=False)
+        self.assertEqual(r.returncode, 66, r.stderr)
+        self.assertEqual(r.stderr.strip(), "splinetree-make: photos/: no such folder")
+
+    def test_a_script_changed_during_the_run_is_not_cached(self):
+        if not os.path.exists(os.path.join(BIN, "splinetree-edit")):
+            self.skipTest(f"{BIN}/splinetree-edit is not built: edit steps untested")
+        # The edit stage of this bin folder replaces the script (as an editor saving it would)
+        # just before the real tool reads it, when SWAP names the new version.
+        script = self.path("e.json")
+        driver = self.private_bin({"splinetree-edit": f'[ -n "$SWAP" ] && [ "$1" != --version ] && cp "$SWAP" {script}'})
+        write_images(self.path("img"), NAMES[:1])
+        def remove_below(area, path):
+            with open(path, "w") as f:
+                json.dump({"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"where": {"area": [None, area]}}}]}, f)
+        remove_below(30, script)
+        remove_below(200, self.path("s2.json"))
+        m = self.manifest({"inputs": ["img"], "output": "out", "encode": {"preset": "compact"}, "edits": ["e.json"]})
+        r = subprocess.run([driver, m], capture_output=True, text=True, env=dict(os.environ, SWAP=self.path("s2.json")))
+        self.assertEqual(r.returncode, 74, r.stderr)
+        self.assertIn(f"{script}: changed while the run was reading it; run again", r.stderr)
+        self.assertFalse(os.path.exists(self.path("out", "camera.spt")))
+        remove_below(30, script)  # back to the script the key was computed from
+        again = subprocess.run([driver, m], capture_output=True, text=True, check=True)
+        self.assertEqual([l.split()[0] for l in ran_lines(again.stderr)], ["edit"])
+        tools = os.path.join(BIN, "splinetree-")
+        subprocess.run([tools + "encode", self.path("img", "camera.png"), "-o", self.path("c.spt"), "--preset", "compact", "-q"], check=True)
+        subprocess.run([tools + "edit", self.path("c.spt"), script, "-o", self.path("ref.spt"), "-q"], check=True)
+        self.assertTrue(filecmp.cmp(self.path("ref.spt"), self.path("out", "camera.spt"), shallow=False))
 
 
 class Progress(Workdir):

@@ -164,7 +164,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     const fs::path temp = place.temp_folder / temp_file_name(target.stem().string(), suffix);
     // Said of the output, before the writer names its temporary.
     std::error_code ec;
-    if (fs::is_directory(target, ec)) fail(kExitCantCreate, path + ": is a directory");
+    if (fs::is_directory(target, ec)) fail(kExitCantCreate, path + ": is a folder");
     if (!fs::is_directory(place.temp_folder, ec))
         fail(kExitCantCreate, path + ": cannot create: folder " + place.temp_folder.string() + " does not exist");
     const bool durable = durable_writes() && !place.through;

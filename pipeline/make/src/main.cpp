@@ -47,7 +47,9 @@ int main(int argc, char** argv) {
                 for (const auto& p : positional) {
                     if (fs::path(p).extension() == ".json")
                         spt::fail(spt::kExitUsage, p + ": a manifest must be the only argument");
-                    m.inputs.push_back({mk::InputSpec::Auto, p, false, nlohmann::json::object()});
+                    mk::InputSpec in;
+                    in.path = p;  // a pattern of the user's own: no folder of ours to escape
+                    m.inputs.push_back(in);
                 }
                 if (!preset.empty()) m.encode["preset"] = preset;
             }
@@ -86,15 +88,16 @@ int main(int argc, char** argv) {
             mk::hash_images(images);
             const auto selected = mk::select_shard(images, o.shard_index, o.shard_count);
             const std::size_t in_shard = std::size_t(std::count(selected.begin(), selected.end(), true));
+            // A shard computes its images' report steps too (rebuilds, icicles, metrics), so that
+            // the unsharded run that writes the report finds them all cached.
             const bool write_report = !m.report.empty() && o.shard_count == 1;
             if (!m.report.empty() && o.shard_count > 1 && !common.quiet)
                 std::cerr << "splinetree-make: the report is written by an unsharded run (which finds every step cached)\n";
-            mk::Manifest planned = m;
-            if (!write_report) planned.report.clear();
-            const mk::Plan plan = mk::build_plan(planned, std::move(images), selected);
-            const mk::RunSummary s = mk::run_plan(planned, plan, o);
+            const mk::Plan plan = mk::build_plan(m, std::move(images), selected);
+            mk::check_report_paths(m, plan);
+            const mk::RunSummary s = mk::run_plan(m, plan, o);
             if (dry_run) return;
-            if (write_report) mk::write_report(planned, plan, s);
+            if (write_report) mk::write_report(m, plan, s);
 
             if (!common.quiet || s.failed || s.skipped) {
                 std::string shard_text = o.shard_count > 1 ? " (shard " + shard + ": " + std::to_string(in_shard) + " of " +
@@ -110,6 +113,8 @@ int main(int argc, char** argv) {
                     std::cerr << "splinetree-make: " << s.ran << " steps ran, " << s.cached << " up to date, " << s.failed
                               << " failed, " << s.skipped << " skipped" << shard_text << " in " << secs << "\n";
                 for (const auto& f : s.failures) std::cerr << "splinetree-make:   failed: " << f << "\n";
+                for (const auto& r : s.removed)
+                    std::cerr << "splinetree-make:   removed stale output " << r << " (not made from the current input)\n";
                 if (s.failed || s.skipped)
                     std::cerr << "splinetree-make: " << s.failed_images << " of " << in_shard << " images failed\n";
             }

@@ -53,6 +53,15 @@ std::uint64_t hash_file(const std::string& path, std::uint64_t* size_out) {
     return h;
 }
 
+std::string file_identity(const std::string& path) {
+    std::error_code ec;
+    fs::path abs = fs::absolute(path, ec);
+    if (ec) return fs::path(path).lexically_normal().string();
+    abs = abs.lexically_normal();
+    const fs::path folder = fs::weakly_canonical(abs.parent_path(), ec);
+    return ec ? abs.string() : (folder / abs.filename()).string();
+}
+
 std::string hex16(std::uint64_t v) {
     static const char* digits = "0123456789abcdef";
     std::string s(16, '0');
@@ -69,6 +78,28 @@ namespace {
 std::string resolve(const std::string& base, const std::string& p) {
     if (p.empty() || fs::path(p).is_absolute() || base.empty()) return p;
     return (fs::path(base) / p).lexically_normal().string();
+}
+
+// `text` matched literally by glob(3): its metacharacters (and the escape itself) behind a backslash.
+std::string glob_escape(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        if (c == '*' || c == '?' || c == '[' || c == '\\') out += '\\';
+        out += c;
+    }
+    return out;
+}
+
+// As resolve(), for a glob pattern: the manifest's folder is a literal part, the pattern is not.
+std::string resolve_pattern(const std::string& base, const std::string& p) {
+    if (p.empty() || fs::path(p).is_absolute() || base.empty()) return p;
+    return (fs::path(glob_escape(base)) / p).lexically_normal().string();
+}
+
+// Sets an input's path and glob pattern from the manifest's text.
+void set_input_path(InputSpec& in, const std::string& base, const std::string& given) {
+    in.path = resolve(base, given);
+    in.pattern = resolve_pattern(base, given);
 }
 
 void check_options(const json& o, const std::string& source, const std::string& where) {
@@ -94,7 +125,21 @@ bool is_image_name(const fs::path& p) {
     return kImageExtensions.count(e) > 0;
 }
 
-bool has_wildcard(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
+// A metacharacter of glob(3) that is not escaped.
+bool has_wildcard(const std::string& pattern) {
+    for (std::size_t i = 0; i < pattern.size(); ++i) {
+        if (pattern[i] == '\\') ++i;
+        else if (pattern[i] == '*' || pattern[i] == '?' || pattern[i] == '[') return true;
+    }
+    return false;
+}
+
+// A glob's matches that are images to encode: regular files (or links to them), not folders
+// (the driver's own output folder among them), sockets or FIFOs.
+bool is_file(const std::string& path) {
+    std::error_code ec;
+    return fs::is_regular_file(path, ec);
+}
 
 }  // namespace
 
@@ -115,14 +160,14 @@ Manifest parse_manifest(const json& doc, const std::string& source, const std::s
         const std::string where = "/inputs/" + std::to_string(index++);
         InputSpec in;
         if (e.is_string()) {
-            in.path = resolve(base_dir, e.get<std::string>());
+            set_input_path(in, base_dir, e.get<std::string>());
         } else if (e.is_object()) {
             int kinds = 0;
             for (const auto& [k, v] : e.items()) {
                 if (k == "path" || k == "folder" || k == "glob" || k == "list") {
                     if (!v.is_string() || v.get<std::string>().empty()) bad(source, where + "/" + k, "must be a non-empty string");
                     ++kinds;
-                    in.path = resolve(base_dir, v.get<std::string>());
+                    set_input_path(in, base_dir, v.get<std::string>());
                     in.kind = k == "path" ? InputSpec::File : k == "folder" ? InputSpec::Folder : k == "glob" ? InputSpec::Glob : InputSpec::List;
                 } else if (k == "recursive") {
                     if (!v.is_boolean()) bad(source, where + "/recursive", "must be a boolean");
@@ -226,18 +271,18 @@ std::vector<std::string> options_to_args(const json& options, const std::string&
 
 std::vector<Image> expand_inputs(const Manifest& m) {
     std::vector<Image> images;
-    std::map<std::string, std::size_t> seen;
+    std::map<std::string, std::size_t> seen;  // file_identity -> image
     auto add = [&](const std::string& path, const json& overrides) {
-        const std::string key = fs::path(path).lexically_normal().string();
-        // A path listed again (e.g. a folder, then one of its images with options): later options win.
-        if (auto it = seen.find(key); it != seen.end()) {
+        // A path listed again (e.g. a folder, then one of its images with options, perhaps by its
+        // absolute path): later options win, the first spelling names the image.
+        if (auto it = seen.find(file_identity(path)); it != seen.end()) {
             for (const auto& [k, v] : overrides.items()) images[it->second].encode[k] = v;
             return;
         }
-        seen.emplace(key, images.size());
+        seen.emplace(file_identity(path), images.size());
         Image im;
-        im.path = key;
-        im.name = fs::path(key).stem().string();
+        im.path = fs::path(path).lexically_normal().string();
+        im.name = fs::path(im.path).stem().string();
         im.encode = m.encode;
         for (const auto& [k, v] : overrides.items()) im.encode[k] = v;
         images.push_back(std::move(im));
@@ -252,15 +297,21 @@ std::vector<Image> expand_inputs(const Manifest& m) {
     };
     for (const auto& in : m.inputs) {
         InputSpec::Kind kind = in.kind;
+        const std::string pattern = in.pattern.empty() ? in.path : in.pattern;
         if (kind == InputSpec::Auto) {
             std::error_code ec;
-            if (has_wildcard(in.path) && !fs::exists(in.path, ec)) kind = InputSpec::Glob;
+            if (has_wildcard(pattern) && !fs::exists(in.path, ec)) kind = InputSpec::Glob;
             else if (fs::is_directory(in.path, ec)) kind = InputSpec::Folder;
             else kind = InputSpec::File;
         }
         std::vector<std::string> found;
         if (kind == InputSpec::File) {
-            found.push_back(in.path);  // a missing file is reported as that image's failure
+            // A missing file is reported as that image's failure; a missing folder ("photos/")
+            // names no image at all.
+            std::error_code ec;
+            if (fs::path(in.path).filename().empty() && !fs::exists(in.path, ec))
+                fail(kExitNoInput, in.path + ": no such folder");
+            found.push_back(in.path);
         } else if (kind == InputSpec::Folder) {
             std::error_code ec;
             if (!fs::is_directory(in.path, ec)) fail(kExitNoInput, in.path + ": not a folder");
@@ -274,9 +325,10 @@ std::vector<Image> expand_inputs(const Manifest& m) {
             if (ec) fail(kExitIo, in.path + ": cannot list: " + ec.message());
         } else if (kind == InputSpec::Glob) {
             glob_t g{};
-            const int rc = ::glob(in.path.c_str(), 0, nullptr, &g);
+            const int rc = ::glob(pattern.c_str(), 0, nullptr, &g);
             if (rc == 0)
-                for (std::size_t i = 0; i < g.gl_pathc; ++i) found.push_back(g.gl_pathv[i]);
+                for (std::size_t i = 0; i < g.gl_pathc; ++i)
+                    if (is_file(g.gl_pathv[i])) found.push_back(g.gl_pathv[i]);
             globfree(&g);
             if (rc != 0 && rc != GLOB_NOMATCH) fail(kExitIo, in.path + ": glob failed");
         } else {

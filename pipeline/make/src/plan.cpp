@@ -37,9 +37,19 @@ fs::path report_path(const Manifest& m) {
     return r.is_absolute() ? r : fs::path(m.out_dir) / r;
 }
 
+fs::path report_json_path(const Manifest& m) {
+    fs::path j = report_path(m);
+    j.replace_extension(".json");
+    return j;
+}
+
 fs::path report_files_dir(const Manifest& m) {
     const fs::path r = report_path(m);
     return r.parent_path() / (r.stem().string() + "_files");
+}
+
+fs::path report_thumbnail(const Manifest& m, const std::string& name, const std::string& kind) {
+    return report_files_dir(m) / (name + "." + kind + ".png");
 }
 
 int Plan::encode_of(int image) const {
@@ -133,6 +143,18 @@ std::string file_stamp(const std::string& path) {
            std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
 }
 
+// A memo entry as probe_tool writes it: anything else (an older layout, a hand edit, a torn
+// write that still parses) is a miss, and the tool is probed again.
+bool memo_entry_valid(const nlohmann::json& e, bool hash_binary) {
+    if (!e.is_object()) return false;
+    auto text = [&](const char* field, bool required) {
+        const auto it = e.find(field);
+        return it == e.end() ? !required : it->is_string();
+    };
+    return text("stamp", true) && text("version", true) && text("container", false) && text("binary", hash_binary) &&
+           text("module", false);
+}
+
 }  // namespace
 
 Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo) {
@@ -155,7 +177,7 @@ Tool probe_tool(const std::string& path, bool hash_binary, nlohmann::json* memo)
     };
     if (memo && !stamp.empty() && memo->contains(path)) {
         const auto& e = (*memo)[path];
-        if (e.value("stamp", "") == stamp && e.contains("version") && (!hash_binary || e.contains("binary"))) {
+        if (memo_entry_valid(e, hash_binary) && e["stamp"] == stamp) {
             t.version = e["version"].get<std::string>();
             t.container = e.value("container", "");
             identity(e.value("binary", ""), e.value("module", ""));

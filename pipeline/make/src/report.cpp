@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <tuple>
 
@@ -73,12 +74,29 @@ std::string base64_decode(const std::string& text) {
     return out;
 }
 
+void check_report_paths(const Manifest& m, const Plan& plan) {
+    if (m.report.empty()) return;
+    const fs::path html = report_path(m), twin = report_json_path(m);
+    if (file_identity(html.string()) == file_identity(twin.string()))
+        fail(kExitUsage, html.string() + ": a report named .json would be its own JSON twin (name it .html)");
+    // What the run reads or publishes, by identity: the report must not land on any of it.
+    std::map<std::string, std::string> taken;
+    for (const auto& im : plan.images) taken.emplace(file_identity(im.path), "the input image " + im.path);
+    for (const auto& s : plan.steps)
+        for (const auto& p : s.publish) taken.emplace(file_identity(p.path), "the output " + p.path);
+    std::vector<fs::path> written{html, twin};
+    for (const auto& im : plan.images)
+        for (const char* kind : {"input", "rebuilt"}) written.push_back(report_thumbnail(m, im.name, kind));
+    for (const auto& w : written)
+        if (const auto it = taken.find(file_identity(w.string())); it != taken.end())
+            fail(kExitUsage, w.string() + ": the report would overwrite " + it->second);
+}
+
 json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary) {
     const std::string tag = std::to_string(::getpid());
     const fs::path html_path = report_path(m);
     const fs::path dir = html_path.parent_path();
-    fs::path json_path = html_path;
-    json_path.replace_extension(".json");
+    const fs::path json_path = report_json_path(m);
     std::error_code ec;
     fs::create_directories(dir, ec);
     const fs::path files = report_files_dir(m);
@@ -133,10 +151,10 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
                 e["channels"] = j.at("channels");
                 e["ssim"] = j.at("ssim");
                 fs::create_directories(files, ec);
-                for (const auto& [field, suffix, target] :
-                     {std::tuple<const char*, const char*, std::string*>{"thumbnail_input", ".input.png", &tin},
-                      {"thumbnail_rebuilt", ".rebuilt.png", &tout}}) {
-                    const fs::path p = files / (im.name + suffix);
+                for (const auto& [field, kind, target] :
+                     {std::tuple<const char*, const char*, std::string*>{"thumbnail_input", "input", &tin},
+                      {"thumbnail_rebuilt", "rebuilt", &tout}}) {
+                    const fs::path p = report_thumbnail(m, im.name, kind);
                     const std::string bytes = base64_decode(j.at(field).get<std::string>());
                     std::ifstream old(p, std::ios::binary);
                     const std::string have((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());

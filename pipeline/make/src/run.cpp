@@ -104,20 +104,56 @@ void write_text_atomic(const fs::path& path, const std::string& text, const std:
 
 namespace {
 
-void copy_atomic(const fs::path& from, const fs::path& to, const fs::path& tmp_dir, const std::string& tag) {
-    make_dirs(to.parent_path());
-    const fs::path tmp = tmp_dir / temp_file_name(to.filename().string(), "." + tag);
+// Copies `from` to the temporary `tmp`, then renames it to `to`; returns the rename's error (the
+// temporary removed). A failing copy throws.
+std::error_code copy_then_rename(const fs::path& from, const fs::path& tmp, const fs::path& to) {
     std::error_code ec;
     fs::remove(tmp, ec);
     fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
-    if (ec) fail(kExitCantCreate, to.string() + ": cannot copy from the cache: " + ec.message());
+    if (ec) {
+        const std::string why = ec.message();
+        fs::remove(tmp, ec);
+        fail(kExitCantCreate, to.string() + ": cannot copy from the cache: " + why);
+    }
     fs::permissions(tmp, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read, ec);
     fs::rename(tmp, to, ec);
     if (ec) {
-        const std::string why = ec.message();  // before the cleanup reuses ec
-        fs::remove(tmp, ec);
-        fail(kExitCantCreate, to.string() + ": cannot rename into place: " + why);
+        std::error_code cleanup;
+        fs::remove(tmp, cleanup);
     }
+    return ec;
+}
+
+// The temporary is staged in the output folder's private area, so that a killed run leaves none
+// among the outputs; a destination on another filesystem (or mount), where a rename cannot reach,
+// gets its temporary beside it instead.
+void copy_atomic(const fs::path& from, const fs::path& to, const fs::path& tmp_dir, const std::string& tag) {
+    make_dirs(to.parent_path());
+    const std::string name = temp_file_name(to.filename().string(), "." + tag);
+    std::error_code ec = copy_then_rename(from, tmp_dir / name, to);
+    if (ec == std::errc::cross_device_link) ec = copy_then_rename(from, to.parent_path() / name, to);
+    if (ec) fail(kExitCantCreate, to.string() + ": cannot rename into place: " + ec.message());
+}
+
+// A path as a stage tool's argument: one starting with '-' would be taken for an option.
+std::string arg_path(const std::string& path) { return path.starts_with('-') ? "./" + path : path; }
+
+// XXH64 of a file as it enters a key: "missing" when it cannot be read (the step then fails on it).
+std::string hash_or_missing(const std::string& path) {
+    try {
+        return hex16(hash_file(path));
+    } catch (const Error&) {
+        return "missing";
+    }
+}
+
+// Removes an output a failed step left from an earlier run (regular files and links only: a
+// folder in the way is the user's); true when something was removed.
+bool remove_stale(const fs::path& path) {
+    std::error_code ec;
+    const auto st = fs::symlink_status(path, ec);
+    if (ec || !(fs::is_regular_file(st) || fs::is_symlink(st))) return false;
+    return fs::remove(path, ec) && !ec;
 }
 
 struct Cache {
@@ -224,10 +260,17 @@ std::string last_line(const fs::path& log) {
     return last;
 }
 
+// A file a key covers besides the image and the upstream results (edit scripts, pasted
+// containers), with the hash the key was computed from.
+struct Watched {
+    std::string path, hash;
+};
+
 struct Job {
     int step = -1;
     std::string key;
     int threads = 1;
+    std::vector<Watched> watched;
 };
 
 struct Done {
@@ -295,18 +338,49 @@ int spawn_and_capture(const std::vector<std::string>& argv, std::string& output)
 // The manifest's options for the stage tools, checked by the tools themselves (their parser,
 // option names, types and ranges: `--check-options` stops after parsing) before anything runs,
 // so that a typo is an invalid manifest (exit 65, also under -n) rather than a failure of every
-// image. Each distinct option set is checked once.
-void check_stage_options(const Manifest& m, const Plan& plan, const std::map<Stage, Tool>& tools) {
+// image. Each distinct option set is checked once, and one a tool accepted is remembered in its
+// memo entry (replaced with the entry when the tool changes), so that a fully cached run starts
+// no process.
+std::string option_set_id(const std::vector<std::string>& args) {
+    std::string text;
+    for (const auto& a : args) text.append(a).push_back('\0');
+    return hex16(hash_bytes(text.data(), text.size()));
+}
+
+bool options_checked(const json& memo, const std::string& tool, const std::string& id) {
+    const auto entry = memo.find(tool);
+    if (entry == memo.end() || !entry->is_object()) return false;
+    const auto checked = entry->find("checked");
+    return checked != entry->end() && checked->is_array() && std::find(checked->begin(), checked->end(), id) != checked->end();
+}
+
+void remember_options(json& memo, const std::string& tool, const std::string& id) {
+    const auto entry = memo.find(tool);
+    if (entry == memo.end() || !entry->is_object()) return;  // an unprobed tool: nothing to tie it to
+    json& checked = (*entry)["checked"];
+    if (!checked.is_array()) checked = json::array();
+    checked.push_back(id);
+    constexpr std::size_t kKept = 64;  // bounded: the oldest sets go first
+    if (checked.size() > kKept) checked.erase(checked.begin(), checked.begin() + std::ptrdiff_t(checked.size() - kKept));
+}
+
+void check_stage_options(const Manifest& m, const Plan& plan, const std::map<Stage, Tool>& tools, json& memo) {
     std::set<std::pair<Stage, std::vector<std::string>>> seen;
     for (const Step& s : plan.steps) {
         if (s.args.empty() || !(s.stage == Stage::Encode || s.stage == Stage::Reconstruct || s.stage == Stage::Icicle))
             continue;
         if (!seen.insert({s.stage, s.args}).second) continue;
-        std::vector<std::string> argv = {tools.at(s.stage).path, "--check-options", "INPUT", "-o", "OUTPUT"};
+        const std::string& tool = tools.at(s.stage).path;
+        const std::string id = option_set_id(s.args);
+        if (options_checked(memo, tool, id)) continue;
+        std::vector<std::string> argv = {tool, "--check-options", "INPUT", "-o", "OUTPUT"};
         argv.insert(argv.end(), s.args.begin(), s.args.end());
         std::string output;
         const int code = spawn_and_capture(argv, output);
-        if (code == 0) continue;
+        if (code == 0) {
+            remember_options(memo, tool, id);
+            continue;
+        }
         const std::string message = output.substr(0, output.find('\n'));
         const std::string what = std::string(stage_name(s.stage)) + " options" +
                                  (s.image >= 0 ? " of " + plan.images[std::size_t(s.image)].path : std::string());
@@ -402,7 +476,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         }
         tools[s.stage] = by_program[program];
     }
-    check_stage_options(m, plan, tools);
+    check_stage_options(m, plan, tools, memo);
 
     // The cache and the output folder's private area (journal, temporaries).
     const std::string host = host_name();
@@ -468,7 +542,9 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         return std::string(stage_name(s.stage)) + " " + plan.images[std::size_t(s.image)].path;
     };
 
-    // Key of a step whose inputs are all known.
+    // Key of a step whose inputs are all known; the files it covers besides the image and the
+    // upstream results go to watched[i], to be checked again once the step has run.
+    std::vector<std::vector<Watched>> watched(n);
     auto key_of = [&](int i) {
         const Step& s = plan.steps[std::size_t(i)];
         const Image& im = plan.images[std::size_t(s.image)];
@@ -481,19 +557,18 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         if (s.uses_image) inputs.push_back(im.hash);
         for (int d : s.deps) inputs.push_back(results[std::size_t(d)].hash);
         json scripts = json::array();
-        auto file_hash = [](const std::string& f) {
-            try {
-                return hex16(hash_file(f));
-            } catch (const Error&) {
-                return std::string("missing");
-            }
+        std::vector<Watched>& files = watched[std::size_t(i)];
+        files.clear();
+        auto cover = [&](const std::string& f) {
+            files.push_back({f, hash_or_missing(f)});
+            inputs.push_back(files.back().hash);
         };
         for (const auto& f : s.extra_files) {
-            inputs.push_back(file_hash(f));
+            cover(f);
             scripts.push_back(json_text(fs::path(f).filename().string()));
             // A paste reads another container: its bytes are an input of the step too (the
             // script's bytes, already in, name it; paths stay out of keys).
-            for (const auto& source : script_sources(f)) inputs.push_back(file_hash(source));
+            for (const auto& source : script_sources(f)) cover(source);
         }
         k["inputs"] = inputs;
         if (s.stage == Stage::Encode) k["name"] = json_text(fs::path(im.path).filename().string());
@@ -597,10 +672,10 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 const auto start = Clock::now();
                 {
                     std::vector<std::string> argv{tools.at(s.stage).path};
-                    if (s.uses_image) argv.push_back(im.path);
-                    for (int d : s.deps) argv.push_back(results[std::size_t(d)].object);
-                    for (const auto& f : s.extra_files) argv.push_back(f);
-                    argv.insert(argv.end(), {"-o", out.string()});
+                    if (s.uses_image) argv.push_back(arg_path(im.path));
+                    for (int d : s.deps) argv.push_back(arg_path(results[std::size_t(d)].object));
+                    for (const auto& f : s.extra_files) argv.push_back(arg_path(f));
+                    argv.insert(argv.end(), {"-o", arg_path(out.string())});
                     argv.insert(argv.end(), s.args.begin(), s.args.end());
                     argv.push_back("-q");
                     if (is_threaded(s.stage)) argv.insert(argv.end(), {"-j", std::to_string(job.threads)});
@@ -619,6 +694,11 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 // other bytes (the file was replaced meanwhile) must not be cached under it.
                 if (s.uses_image && hex16(hash_file(im.path)) != im.hash)
                     fail(kExitIo, im.path + ": changed while the run was reading it; run again");
+                // So must the scripts and pasted containers: the tool read them after the key
+                // was computed from their bytes.
+                for (const auto& f : job.watched)
+                    if (hash_or_missing(f.path) != f.hash)
+                        fail(kExitIo, f.path + ": changed while the run was reading it; run again");
                 r.hash = hex16(hash_file(out.string(), &r.size));
                 // Publish into the cache: the object first, then its metadata (the commit point).
                 const fs::path obj = cache.object(job.key, s.ext);
@@ -770,7 +850,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
             started[std::size_t(i)] = true;
             ++running;
             log_journal("start " + std::string(stage_name(s.stage)) + " " + plan.images[std::size_t(s.image)].path + " " + keys[i]);
-            threads[std::size_t(i)] = std::thread(run_job, Job{i, keys[i], give});
+            threads[std::size_t(i)] = std::thread(run_job, Job{i, keys[i], give, watched[std::size_t(i)]});
         }
         if (running == 0) break;
         progress.bar(running_label());
@@ -819,6 +899,23 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
         progress.bar(running_label());
     }
     progress.finish();
+
+    // Outputs of the failed steps and of those they left undone were made by an earlier run from
+    // other inputs or parameters (the current ones' would have been cached and published): they
+    // are removed, so that no output contradicts its input. Steps never started (--stop) keep theirs.
+    for (std::size_t i = 0; i < n; ++i) {
+        if (results[i].state != StepResult::Failed && results[i].state != StepResult::Skipped) continue;
+        std::vector<fs::path> stale;
+        for (const auto& p : plan.steps[i].publish) stale.emplace_back(p.path);
+        const Step& s = plan.steps[i];
+        if (s.stage == Stage::Metrics) {  // the report's thumbnails of that image
+            const std::string& name = plan.images[std::size_t(s.image)].name;
+            stale.push_back(report_thumbnail(m, name, "input"));
+            stale.push_back(report_thumbnail(m, name, "rebuilt"));
+        }
+        for (const auto& p : stale)
+            if (remove_stale(p)) summary.removed.push_back(p.string());
+    }
 
     // Steps never started (stopped early) count as skipped.
     for (std::size_t i = 0; i < n; ++i)

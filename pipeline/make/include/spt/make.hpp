@@ -34,6 +34,9 @@ struct InputSpec {
     std::string path;              // resolved against the manifest's folder
     bool recursive = false;        // folders
     nlohmann::json encode = nlohmann::json::object();  // per-input encode overrides
+    // The glob(3) pattern: `path` with the manifest folder's own metacharacters escaped, so that
+    // a folder named "proj[1]" is taken literally ("" = `path` itself, as on the command line).
+    std::string pattern = {};
 };
 
 struct Manifest {
@@ -61,6 +64,10 @@ struct Image {
     std::string error;             // set when the file cannot be read
     int exit_code = 0;
 };
+
+// What identifies a file: its absolute path with the folder's symbolic links resolved, the file
+// name kept (so "ph/a.png" and "/abs/ph/a.png" are one file, a link b.png -> a.png is another).
+std::string file_identity(const std::string& path);
 
 // Expands the inputs (files, folders, globs, list files) into images, sorted by path, deduplicated.
 // Two images with the same stem are a usage error (their outputs would collide).
@@ -151,6 +158,7 @@ struct RunSummary {
     double seconds = 0;
     std::vector<StepResult> results;
     std::vector<std::string> failures;  // one line each, naming the image
+    std::vector<std::string> removed;   // outputs of failed steps left by earlier runs, now removed
 };
 
 // Runs (or, with dry_run, prints) the plan. Never throws for a failing step; throws spt::Error for
@@ -187,6 +195,14 @@ std::string base64_decode(const std::string& text);  // throws spt::Error 65 on 
 // report.html (relative to the output folder unless absolute) and its thumbnails folder.
 std::filesystem::path report_path(const Manifest& m);
 std::filesystem::path report_files_dir(const Manifest& m);
+// A thumbnail of the report: `kind` "input" or "rebuilt" (REPORT_files/NAME.KIND.png).
+std::filesystem::path report_thumbnail(const Manifest& m, const std::string& name, const std::string& kind);
+
+// The JSON twin of the report: report.html -> report.json.
+std::filesystem::path report_json_path(const Manifest& m);
+// Refuses (exit 64) a report whose HTML, JSON twin or thumbnails would overwrite a published
+// output, an input image or each other.
+void check_report_paths(const Manifest& m, const Plan& plan);
 
 // Writes report.html and its JSON twin (returns the JSON).
 nlohmann::json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary);
