@@ -165,6 +165,8 @@ void check_tree(const Document& doc, const Channel& ch, const Reader& r) {
         t.y1.size() != n || t.perimeter.size() != n || t.depth.size() != n)
         r.bad("node arrays have different sizes");
     if (n > 0 && t.parent[0] != 0) r.bad("root parent is not 0");
+    // An image of at least one pixel has a root: the tools that select or paste nodes rely on it.
+    if (n == 0 && std::uint64_t{doc.width} * doc.height > 0) r.bad("channel " + ch.name + ": a tree without its root node");
     const std::uint32_t max_level = doc.bit_depth == 8 ? 255u : 65535u;
     for (std::size_t i = 0; i < n; ++i) {
         if (i > 0 && t.parent[i] >= i) r.bad("parent[" + std::to_string(i) + "] = " + std::to_string(t.parent[i]) + " is not < " + std::to_string(i));
@@ -543,6 +545,20 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
     const auto m = j.find("meta");
     if (m != j.end() && !m->is_object()) r.bad("\"meta\" is not an object");
     doc.meta = m == j.end() ? nlohmann::json::object() : *m;
+    // The members the tools read or extend: "stages" and "input" are objects, and the float
+    // range that maps a float image back is [lo, hi] with finite lo < hi.
+    for (const char* key : {"stages", "input"}) {
+        const auto v = doc.meta.find(key);
+        if (v != doc.meta.end() && !v->is_object()) r.bad(std::string("meta.") + key + " is not an object");
+    }
+    if (const auto in = doc.meta.find("input"); in != doc.meta.end()) {
+        if (const auto fr = in->find("float_range"); fr != in->end()) {
+            const bool numbers = fr->is_array() && fr->size() == 2 && (*fr)[0].is_number() && (*fr)[1].is_number();
+            const double lo = numbers ? (*fr)[0].get<double>() : 0, hi = numbers ? (*fr)[1].get<double>() : 0;
+            if (!(numbers && std::isfinite(lo) && std::isfinite(hi) && lo < hi))
+                r.bad("meta.input.float_range is not [lo, hi] with finite lo < hi");
+        }
+    }
     const auto chs = j.find("channels");
     if (chs == j.end() || !chs->is_array()) r.bad("\"channels\" is missing or not an array");
     if (chs->size() > 255) r.bad("more than 255 channels");
@@ -550,6 +566,9 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
         if (!c.is_object()) r.bad("a channel entry is not an object");
         Channel ch;
         ch.name = json_get<std::string>(c, "name", r);
+        // Names go into one-line messages and file names.
+        if (std::any_of(ch.name.begin(), ch.name.end(), [](char x) { return static_cast<unsigned char>(x) < 0x20 || x == 0x7f; }))
+            r.bad("a channel name holds control characters");
         const std::string kind = json_get<std::string>(c, "kind", r);
         if (kind == "max") ch.kind = TreeKind::Max;
         else if (kind == "min") ch.kind = TreeKind::Min;

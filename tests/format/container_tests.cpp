@@ -206,6 +206,49 @@ TEST(Container, ImageSizesPastTheTreeStagesLimitAreRefused) {
     }
 }
 
+TEST(Container, MetaMembersTheToolsUseMustHaveTheirShape) {
+    // meta.input.float_range was indexed unchecked by the image writer (a crash for []), and a
+    // non-object meta.stages failed every stage after its work with a raw library message.
+    const std::vector<std::pair<std::string, nlohmann::json>> bad = {
+        {"input", {{"float_range", nlohmann::json::array()}}},
+        {"input", {{"float_range", {0.5}}}},
+        {"input", {{"float_range", "ab"}}},
+        {"input", {{"float_range", {1.0, 0.0}}}},
+        {"input", 5},
+        {"stages", 5}};
+    for (const auto& [key, value] : bad) {
+        Document d = test::make_minimal_document();
+        d.meta[key] = value;
+        const auto msg = expect_data_error(serialize(d), "c");
+        EXPECT_NE(msg.find("c: META: meta." + key), std::string::npos) << msg;
+    }
+    Document d = test::make_minimal_document();
+    d.meta["input"] = {{"float_range", {-2.5, 7.0}}};
+    EXPECT_EQ(deserialize(serialize(d), "c").meta, d.meta);
+}
+
+TEST(Container, ChannelsWithoutARootOrWithControlCharactersAreRefused) {
+    // A channel of no nodes crashed edit's pixel selector and paste; a name holding a newline
+    // broke one-line messages.
+    Document d = test::make_minimal_document();
+    d.lossless = false;
+    for (auto& ch : d.channels) {
+        Channel empty;
+        empty.name = ch.name;
+        ch = std::move(empty);
+    }
+    // (The reader runs the same tree check as the writer, which refuses to make such a file.)
+    try {
+        (void)serialize(d);
+        ADD_FAILURE() << "serialize wrote a channel without a root";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("a tree without its root node"), std::string::npos) << e.what();
+    }
+    Document named = test::make_minimal_document();
+    named.channels[0].name = "a\nb";
+    EXPECT_NE(expect_data_error(serialize(named), "c").find("control characters"), std::string::npos);
+}
+
 TEST(Container, DeeplyNestedMetaIsRefused) {
     // nlohmann::json destroys and prints values recursively: a META nested 100,000 deep (200 kB)
     // crashed inspect, edit and pack. The reader takes up to kMaxJsonDepth levels.

@@ -135,6 +135,8 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
     const bool colour = image.names.size() >= 3 && image.names[0] == "Y";
     const bool alpha = !image.names.empty() && image.names.back() == "A";
     const int channels = (colour ? 3 : 1) + (alpha ? 1 : 0);
+    if (image.planes.size() != image.names.size() || image.planes.size() < std::size_t(channels))
+        fail(kExitData, "no image planes to write (the container has no channels)");
     const int max_value = image.bit_depth == 8 ? 255 : 65535;
     std::vector<std::uint16_t> out(pixels * channels);
     for (std::uint64_t p = 0; p < pixels; ++p) {

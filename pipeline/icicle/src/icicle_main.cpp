@@ -132,6 +132,12 @@ int main(int argc, char** argv) {
             }
             std::vector<std::uint8_t> image;
             const int iw = int(doc.width), ih = int(doc.height);
+            // The picture is as tall as the image: a very tall one would make a canvas of the
+            // plot's width times its height.
+            constexpr int kMaxImageSide = 65535;
+            if (with_image && (ih > kMaxImageSide || iw > kMaxImageSide))
+                spt::fail(spt::kExitUsage, input + ": --with-image shows images up to " + std::to_string(kMaxImageSide) +
+                                               " pixels a side; this one is " + std::to_string(iw) + "x" + std::to_string(ih));
             if (with_image) image = image_rgb(doc, channel, options.selected, common.threads, input);
             // Small images are shown enlarged (nearest neighbour, an integer factor) up to the panel's height.
             const int zoom_image = std::max(1, std::min((height - 16) / std::max(ih, 1), 4096 / std::max(iw, 1)));

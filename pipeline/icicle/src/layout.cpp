@@ -112,7 +112,9 @@ IcicleLayout layout_icicle(const NodeArrays& t, TreeKind kind, std::uint32_t top
             // each child's left edge is exactly the previous child's right edge.
             L.x0[c] = k == L.order_offset[p] ? L.x0[p] : L.x1[L.order[k - 1]];
             cumulative += t.area[c];
-            L.x1[c] = L.x0[p] + scale * double(cumulative);
+            // Clamped to the parent's bar: children whose areas add up past their parent's (a
+            // damaged or pasted-into tree) stay inside it, and inside the panel.
+            L.x1[c] = std::min(L.x1[p], L.x0[p] + scale * double(cumulative));
             // An edit can set a node's level beyond its parent's (set_level): its bar then has
             // no height, so that it and its subtree never reach into its ancestors' bars.
             L.y0[c] = y_parent;

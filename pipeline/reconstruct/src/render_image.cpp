@@ -12,6 +12,7 @@ void require_pixels(const Document& doc) {
 
 PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     require_pixels(doc);
+    if (doc.channels.empty()) fail(kExitData, "the container has no channels: nothing to render");
     PlaneImage planes;
     planes.width = doc.width;
     planes.height = doc.height;
@@ -30,10 +31,13 @@ StagedFile stage_document_image(const std::string& path, const Document& doc, co
     int channels = 0;
     const auto samples = planes_to_interleaved(planes, &channels);
     double lo = 0, hi = 1;
-    const bool from_float = doc.meta.contains("input") && doc.meta["input"].contains("float_range");
+    // The reader checked its shape: META input.float_range is [lo, hi] when present.
+    const auto input = doc.meta.find("input");
+    const bool from_float = input != doc.meta.end() && input->is_object() && input->contains("float_range");
     if (from_float) {
-        lo = doc.meta["input"]["float_range"][0].get<double>();
-        hi = doc.meta["input"]["float_range"][1].get<double>();
+        const auto& range = input->at("float_range");
+        lo = range.at(0).get<double>();
+        hi = range.at(1).get<double>();
     }
     return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float,
                        channels == 2 || channels == 4);
