@@ -132,7 +132,8 @@ inline int run_tool(int argc, char** argv, const std::string& tool, const std::s
         run(common);
         // What went to stdout (a report, JSON lines) must have arrived, or the run failed.
         errno = 0;
-        if (!std::cout.flush()) fail(kExitIo, std::string("<stdout>: write error") + (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
+        if (!std::cout.flush())
+            fail(kExitIo, std::string("<stdout>: write error") + (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
     } catch (const std::exception&) {
         const Failure f = current_failure();
         std::cerr << "splinetree-" << tool << ": " << f.message << "\n";
