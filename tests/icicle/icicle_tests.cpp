@@ -276,18 +276,25 @@ TEST(Icicle, RasterCushionRemovedAndSelected) {
 // A malformed tree whose children outgrow their parent (areas as a damaged container may hold
 // them) lays items out past the panel: drawing clips them instead of writing out of bounds.
 TEST(Icicle, ChildrenLargerThanTheirParentStayInThePicture) {
-    Channel c = figure_like();
-    c.tree.area = {100, 60, 4000000000000000000ull, 20};
-    IcicleOptions o;
-    o.width = 400;
-    o.height = 300;
-    const IcicleScene s = build_icicle_scene(c, o);
-    const std::vector<std::uint8_t> rgb = rasterize_icicle(s, c);
-    EXPECT_EQ(rgb.size(), std::size_t(s.width) * s.height * 3);
-    // The panel's right margin stays white: nothing was drawn past the plot.
-    for (int y = s.plot_y; y < s.plot_y + s.plot_h; ++y)
-        for (int x = s.plot_x + s.plot_w; x < s.width; ++x)
-            EXPECT_EQ(rgb[(std::size_t(y) * s.width + x) * 3], 255) << x << "," << y;
+    // Past int (4e18 / 100 * 400 px) and within it (2e8 / 100 * 400 = 8e8 px: a bar that wide
+    // sized buffers of 6 GB).
+    for (const std::uint64_t big : {4000000000000000000ull, 200000000ull}) {
+        Channel c = figure_like();
+        c.tree.area = {100, 60, big, 20};
+        IcicleOptions o;
+        o.width = 400;
+        o.height = 300;
+        const IcicleScene s = build_icicle_scene(c, o);
+        // Bars stay inside their parent's, so within the plot: the raster's per-bar buffers were
+        // sized by the claimed area (GBs).
+        for (std::size_t k = 0; k < s.items.size(); ++k) EXPECT_LE(s.items.x1[k], icicle_px(s.layout.width)) << k;
+        const std::vector<std::uint8_t> rgb = rasterize_icicle(s, c);
+        EXPECT_EQ(rgb.size(), std::size_t(s.width) * s.height * 3);
+        // The panel's right margin stays white: nothing was drawn past the plot.
+        for (int y = s.plot_y; y < s.plot_y + s.plot_h; ++y)
+            for (int x = s.plot_x + s.plot_w; x < s.width; ++x)
+                EXPECT_EQ(rgb[(std::size_t(y) * s.width + x) * 3], 255) << x << "," << y;
+    }
 }
 
 TEST(Icicle, NarrowSiblingsMergeNeverDrop) {

@@ -725,6 +725,25 @@ TEST(CoveringNode, PaintedMatchesTheRenderDeepestTheDepthRule) {
     }
 }
 
+TEST(RenderDocument, AContainerWithoutChannelsHasNothingToRender) {
+    // The format allows no channels (pack writes such files): the image writer read planes[0] of
+    // none (a crash in edit --render).
+    Document doc;
+    doc.width = 8;
+    doc.height = 8;
+    try {
+        render_document(doc, RenderOptions{});
+        FAIL() << "rendered a document without channels";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.exit_code, kExitData);
+        EXPECT_NE(std::string(e.what()).find("no channels: nothing to render"), std::string::npos) << e.what();
+    }
+    PlaneImage none;
+    none.width = none.height = 8;
+    int channels = 0;
+    EXPECT_THROW((void)planes_to_interleaved(none, &channels), Error);
+}
+
 TEST(RenderDocument, AContainerOfNoPixelsIsDataNotAnOutputError) {
     // The format allows a 0xN image, which no image file holds: the write failed blaming the
     // output (exit 73).
