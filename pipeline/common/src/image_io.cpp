@@ -75,10 +75,18 @@ void ycbcr_to_rgb(int y, int cb, int cr, int max_value, std::uint16_t& r, std::u
     b = static_cast<std::uint16_t>(clamp_round(y + 1.772 * db, max_value));
 }
 
+std::mutex& stderr_mutex() {
+    static std::mutex m;
+    return m;
+}
+
 PlaneImage read_image(const std::string& path, const ImageReadOptions& options) {
     require_input_file(path);
     RawImage raw;
-    backend().read(path, options.max_pixels, raw);
+    {
+        const std::lock_guard quiet(stderr_mutex());
+        backend().read(path, options.max_pixels, raw);
+    }
     PlaneImage image;
     image.width = raw.width;
     image.height = raw.height;

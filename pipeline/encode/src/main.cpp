@@ -14,6 +14,7 @@
 #include "spt/container.hpp"
 #include "spt/encode_stage.hpp"
 #include "spt/fit_options.hpp"
+#include "spt/image_io.hpp"
 #include "spt/job_list.hpp"
 #include "spt/pack_options.hpp"
 #include "spt/parallel.hpp"
@@ -101,7 +102,6 @@ void run_batch(const std::string& list, const spt::EncodeParams& params, int thr
     std::vector<std::optional<std::string>> said(jobs.size());
     std::vector<int> code(jobs.size(), 0);
     std::size_t next_to_say = 0;
-    std::mutex say;
     spt::parallel_for(jobs.size(), threads, [&](int, std::size_t i) {
         const Job& job = jobs[i];
         std::string text;
@@ -114,7 +114,7 @@ void run_batch(const std::string& list, const spt::EncodeParams& params, int thr
             text = "splinetree-encode: " + name + ":" + std::to_string(job.line) + ": " +
                    (f.message.starts_with(job.image + ": ") ? "" : job.image + ": ") + f.message + "\n";
         }
-        std::lock_guard lock(say);
+        const std::lock_guard lock(spt::stderr_mutex());  // not while another job reads its image
         said[i] = std::move(text);
         for (; next_to_say < jobs.size() && said[next_to_say]; ++next_to_say) std::cerr << *said[next_to_say];
     });

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,11 @@ struct ImageReadOptions {
 
 // Throws spt::Error: 66 missing file, 65 unreadable / malformed / refused image.
 PlaneImage read_image(const std::string& path, const ImageReadOptions& options);
+
+// While an image is decoded, fd 2 points at /dev/null (codec libraries print their own lines
+// beside OpenImageIO's error). Reads hold this lock for that time, one at a time; a thread that
+// writes to stderr while others may read images holds it too, or its lines are lost.
+std::mutex& stderr_mutex();
 
 // Planes (gray | Y Cb Cr, optional alpha) back to interleaved gray/RGB(A) samples at the
 // same bit depth.
