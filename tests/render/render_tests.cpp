@@ -306,6 +306,30 @@ TEST(Rasterize, NodeMaskMatchesNaive) {
     EXPECT_EQ(node_mask(sp, 0, 64, 64), naive);
 }
 
+// The front-to-back painter keeps coverage in 64-pixel words: a clip several words wide, with
+// discs across word edges and a region that starts inside a word, on every row kernel and
+// thread count.
+TEST(RenderChannel, WideImagesAndRegionsEqualTheNaivePainter) {
+    Channel ch = test::random_channel(5, 300, 300, 40, TreeKind::Max, 0.02);
+    const auto naive = naive_render_channel(ch, 300, 40);
+    std::vector<RowKernel> kernels = other_row_kernels();
+    kernels.push_back(best_row_kernel());
+    for (RowKernel k : kernels) {
+        UseRowKernel use(k);
+        for (int threads : {1, 2, 3}) {
+            RenderOptions opt;
+            opt.threads = threads;
+            EXPECT_EQ(render_channel(ch, 300, 40, opt), naive) << "row kernel " << int(k) << ", " << threads << " threads";
+            std::vector<std::uint16_t> region(naive.size(), 0);
+            render_region(ch, 300, 40, PixelRect{37, 3, 229, 31}, opt, region.data());
+            for (int y = 3; y < 31; ++y)
+                for (int x = 37; x < 229; ++x)
+                    ASSERT_EQ(region[static_cast<std::size_t>(y) * 300 + x], naive[static_cast<std::size_t>(y) * 300 + x])
+                        << "row kernel " << int(k) << " at " << x << "," << y;
+        }
+    }
+}
+
 TEST(RenderChannel, EqualsNaivePainter) {
     for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
         Channel ch = test::random_channel(11, 400, 96, 80, kind, 0.02);

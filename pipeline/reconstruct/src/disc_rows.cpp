@@ -181,6 +181,161 @@ __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx51
 }
 #pragma GCC diagnostic pop
 
+
+// The exact span of one row (the scalar path of every kernel), relative to d.lo; empty: l > r.
+void exact_row_span(const DiscSpan& d, int py, std::int32_t& l, std::int32_t& r) {
+    l = 1;
+    r = 0;
+    const double dy = static_cast<double>(py) - d.y;
+    const double dy2 = dy * dy;
+    if (dy2 > d.R2) return;
+    const int lo = static_cast<int>(d.lo), hi = static_cast<int>(d.hi);
+    int xl, xr;
+    if (!fast_span(d.x, std::sqrt(d.R2 - dy2), d.eps, lo, hi, xl, xr)) {
+        if (!row_span(d.x, dy2, d.R2, lo, hi, xl, xr)) return;
+    } else if (xl > xr) {
+        return;
+    }
+    l = xl - lo;
+    r = xr - lo;
+}
+
+void disc_spans_scalar(const DiscSpan& d, std::int32_t* l, std::int32_t* r) {
+    for (int py = d.yl; py <= d.yh; ++py) exact_row_span(d, py, l[py - d.yl], r[py - d.yl]);
+}
+
+__attribute__((target("avx2"))) void disc_spans_avx2(const DiscSpan& d, std::int32_t* l, std::int32_t* r) {
+    const __m256d vx = _mm256_set1_pd(d.x - d.lo), vy = _mm256_set1_pd(d.y), vR2 = _mm256_set1_pd(d.R2);
+    const __m256d vhalf_eps = _mm256_set1_pd(0.5 - d.eps), half = _mm256_set1_pd(0.5);
+    const __m256d sign = _mm256_set1_pd(-0.0), vhi = _mm256_set1_pd(d.hi - d.lo);
+    const __m256d four = _mm256_set1_pd(4.0), zero = _mm256_setzero_pd(), hmin = _mm256_set1_pd(0.01);
+    const __m128i one_i = _mm_set1_epi32(1), zero_i = _mm_setzero_si128();
+    __m256d row = _mm256_add_pd(_mm256_set1_pd(static_cast<double>(d.yl)), _mm256_set_pd(3.0, 2.0, 1.0, 0.0));
+    for (int k = 0; d.yl + k <= d.yh; k += 4) {
+        const __m256d dy = _mm256_sub_pd(row, vy);
+        const __m256d h2 = _mm256_sub_pd(vR2, _mm256_mul_pd(dy, dy));
+        const __m256d h = _mm256_sqrt_pd(_mm256_max_pd(h2, zero));
+        const __m256d tl = _mm256_sub_pd(vx, h), tr = _mm256_add_pd(vx, h);
+        const __m256d cl = _mm256_ceil_pd(tl), fr = _mm256_floor_pd(tr);
+        const __m256d off = _mm256_max_pd(_mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(cl, tl), half)),
+                                          _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(tr, fr), half)));
+        const __m256d live = _mm256_cmp_pd(h2, zero, _CMP_GE_OQ);
+        const __m256d decided = _mm256_and_pd(_mm256_cmp_pd(h, hmin, _CMP_GE_OQ), _mm256_cmp_pd(off, vhalf_eps, _CMP_LT_OQ));
+        const __m256d lc = _mm256_max_pd(cl, zero), rc = _mm256_min_pd(fr, vhi);
+        const __m256d filled = _mm256_and_pd(live, decided);
+        const __m128i keep = _mm256_cvtpd_epi32(filled);  // all-ones lanes where filled (-NaN -> INT_MIN)
+        const __m128i fill_mask = _mm_cmpeq_epi32(_mm_srai_epi32(keep, 31), _mm_set1_epi32(-1));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(l + k), _mm_blendv_epi8(one_i, _mm256_cvtpd_epi32(lc), fill_mask));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(r + k), _mm_blendv_epi8(zero_i, _mm256_cvtpd_epi32(rc), fill_mask));
+        for (unsigned back = static_cast<unsigned>(_mm256_movemask_pd(_mm256_andnot_pd(decided, live))); back != 0;
+             back &= back - 1) {
+            const int t = __builtin_ctz(back);
+            if (d.yl + k + t <= d.yh) exact_row_span(d, d.yl + k + t, l[k + t], r[k + t]);
+        }
+        row = _mm256_add_pd(row, four);
+    }
+}
+
+
+void give(std::uint32_t* keys, std::uint64_t fresh, std::uint32_t key) {
+    for (; fresh != 0; fresh &= fresh - 1) keys[__builtin_ctzll(fresh)] = key;
+}
+
+// Row j's span [l, r] (clip-relative, l <= r), word by word.
+void paint_row(const CoverageView& cov, std::size_t j, int l, int r, std::uint32_t key) {
+    std::uint32_t* keys = cov.keys + j * cov.key_stride;
+    const int wa = l >> 6, wb = r >> 6;
+    for (int w = wa; w <= wb; ++w) {
+        std::uint64_t m = ~std::uint64_t{0};
+        if (w == wa) m &= ~std::uint64_t{0} << (l & 63);
+        if (w == wb) m &= ~std::uint64_t{0} >> (63 - (r & 63));
+        std::uint64_t& bits = cov.bits[static_cast<std::size_t>(w) * cov.col_stride + j];
+        const std::uint64_t fresh = m & ~bits;
+        bits |= fresh;
+        give(keys + 64 * w, fresh, key);
+    }
+}
+
+// The scalar and AVX2 painters: the spans first, then row by row.
+template <class Spans>
+void paint_disc_by_rows(const DiscSpan& d, const CoverageView& cov, std::uint32_t key, Spans&& spans) {
+    thread_local std::vector<std::int32_t> l, r;
+    const std::size_t rows = static_cast<std::size_t>(d.yh - d.yl + 1);
+    if (l.size() < rows + kRowPad) {
+        l.resize(2 * rows + kRowPad);
+        r.resize(2 * rows + kRowPad);
+    }
+    spans(d, l.data(), r.data());
+    for (std::size_t k = 0; k < rows; ++k)
+        if (l[k] <= r[k]) paint_row(cov, static_cast<std::size_t>(d.yl - cov.y0) + k, l[k], r[k], key);
+}
+
+// Eight rows per step, fused: fast_span's chords as in disc_spans_avx512, then per 64-pixel
+// column word the eight rows' coverage words (contiguous in the column-major bitmap) tested
+// against the rows' span bits in one register. Rows with fresh pixels are rare (2% on the
+// camera), so they take a scalar loop.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f,avx512vl,avx512dq"))) void paint_disc_avx512(const DiscSpan& d, const CoverageView& cov,
+                                                                            std::uint32_t key) {
+    const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
+    const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
+    const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
+    const __m512d eight = _mm512_set1_pd(8.0), zero = _mm512_setzero_pd(), hmin = _mm512_set1_pd(0.01);
+    const __m512i none_l = _mm512_set1_epi64(1 << 28), none_r = _mm512_set1_epi64(-(1 << 28));
+    const __m512i ones = _mm512_set1_epi64(-1), zero_i = _mm512_setzero_si512(), s64 = _mm512_set1_epi64(64);
+    const __m512i c63 = _mm512_set1_epi64(63);
+    __m512d row = _mm512_add_pd(_mm512_set1_pd(static_cast<double>(d.yl)), _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0));
+    const std::size_t j_first = static_cast<std::size_t>(d.yl - cov.y0);
+    const int last = d.yh - d.yl;
+    for (int k = 0; k <= last; k += 8) {
+        const __m512d dy = _mm512_sub_pd(row, vy);
+        const __m512d h2 = _mm512_sub_pd(vR2, _mm512_mul_pd(dy, dy));
+        const __m512d h = _mm512_sqrt_pd(_mm512_max_pd(h2, zero));
+        const __m512d tl = _mm512_sub_pd(vx, h), tr = _mm512_add_pd(vx, h);
+        const __m512d cl = _mm512_roundscale_pd(tl, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+        const __m512d fr = _mm512_roundscale_pd(tr, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m512d off = _mm512_max_pd(_mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(cl, tl), half)),
+                                          _mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(tr, fr), half)));
+        const __mmask8 in_disc = static_cast<__mmask8>(
+            _mm512_cmp_pd_mask(h2, zero, _CMP_GE_OQ) & (last - k >= 7 ? 0xFF : (2u << (last - k)) - 1));
+        const __mmask8 decided = _mm512_cmp_pd_mask(h, hmin, _CMP_GE_OQ) & _mm512_cmp_pd_mask(off, vhalf_eps, _CMP_LT_OQ);
+        const __m512d lc = _mm512_max_pd(cl, zero), rc = _mm512_min_pd(fr, vhi);
+        const __mmask8 filled = static_cast<__mmask8>(in_disc & decided & _mm512_cmp_pd_mask(lc, rc, _CMP_LE_OQ));
+        row = _mm512_add_pd(row, eight);
+        const std::size_t j = j_first + static_cast<std::size_t>(k);
+        if (filled != 0) {
+            const __m512i l = _mm512_mask_mov_epi64(none_l, filled, _mm512_cvtpd_epi64(lc));
+            const __m512i r = _mm512_mask_mov_epi64(none_r, filled, _mm512_cvtpd_epi64(rc));
+            for (int w = d.wl; w <= d.wh; ++w) {
+                const __m512i base = _mm512_set1_epi64(64 * w);
+                const __m512i lo = _mm512_min_epi64(_mm512_max_epi64(_mm512_sub_epi64(l, base), zero_i), s64);
+                const __m512i hi = _mm512_min_epi64(_mm512_max_epi64(_mm512_sub_epi64(_mm512_add_epi64(base, c63), r), zero_i), s64);
+                const __m512i m = _mm512_and_si512(_mm512_sllv_epi64(ones, lo), _mm512_srlv_epi64(ones, hi));
+                std::uint64_t* at = cov.bits + static_cast<std::size_t>(w) * cov.col_stride + j;
+                const __m512i have = _mm512_loadu_si512(at);
+                const __m512i fresh = _mm512_andnot_si512(have, m);
+                const __mmask8 any = _mm512_test_epi64_mask(fresh, fresh);
+                if (any == 0) continue;
+                _mm512_storeu_si512(at, _mm512_or_si512(have, m));
+                alignas(64) std::uint64_t f[8];
+                _mm512_store_si512(f, fresh);
+                for (unsigned lanes = any; lanes != 0; lanes &= lanes - 1) {
+                    const int t = __builtin_ctz(lanes);
+                    give(cov.keys + (j + static_cast<std::size_t>(t)) * cov.key_stride + 64 * static_cast<std::size_t>(w), f[t], key);
+                }
+            }
+        }
+        for (unsigned back = static_cast<__mmask8>(in_disc & ~decided); back != 0; back &= back - 1) {
+            const int t = __builtin_ctz(back);
+            std::int32_t sl, sr;
+            exact_row_span(d, d.yl + k + t, sl, sr);
+            if (sl <= sr) paint_row(cov, j + static_cast<std::size_t>(t), sl, sr, key);
+        }
+    }
+}
+#pragma GCC diagnostic pop
+
 }  // namespace
 
 int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_t* special, AsideSpans& aside,
@@ -198,6 +353,15 @@ int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_
 }  // namespace spt::detail
 
 namespace spt {
+
+void detail::paint_disc(const DiscSpan& d, const CoverageView& cov, std::uint32_t key) {
+    switch (row_kernel()) {
+        case RowKernel::Avx512: return paint_disc_avx512(d, cov, key);
+        case RowKernel::Avx2: return paint_disc_by_rows(d, cov, key, disc_spans_avx2);
+        case RowKernel::Scalar: break;
+    }
+    paint_disc_by_rows(d, cov, key, disc_spans_scalar);
+}
 
 RowKernel best_row_kernel() { return detail::g_best_kernel; }
 void set_row_kernel(RowKernel kernel) {

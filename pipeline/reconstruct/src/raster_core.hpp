@@ -289,3 +289,32 @@ bool raster_runs(const std::vector<SplinePoint>& samples, const PixelRect& clip,
 }
 
 }  // namespace spt::detail
+
+namespace spt::detail {
+
+// One disc's rows for the front-to-back painter: centre (x, y), squared radius R2, fast_span's
+// eps, clip columns [lo, hi] (absolute, integers as doubles), rows [yl, yh] (absolute).
+struct DiscSpan {
+    double x, y, R2, eps, lo, hi;
+    int yl, yh;
+    int wl, wh;  // the 64-pixel words (relative to lo) that the disc's columns can reach
+};
+
+// Coverage of a clip for the front-to-back painter: one bit per pixel, column-word major (bit b
+// of word bits[w * col_stride + j] is pixel 64 w + b of clip row j, so that eight consecutive
+// rows of a word are adjacent; col_stride leaves 8 rows of padding), and per pixel the key of
+// the first node that covered it (row-major, key_stride per row). y0 is the clip's first row.
+struct CoverageView {
+    std::uint64_t* bits;
+    std::size_t col_stride;
+    std::uint32_t* keys;
+    std::size_t key_stride;
+    int y0;
+};
+
+// Gives every pixel of the disc's rows yl..yh (within columns [lo, hi]) that no earlier call
+// covered to `key`, and marks it covered. Spans are exact: fast_span where it decides, row_span
+// otherwise. Uses the row kernel that set_row_kernel selects (all give the same pixels).
+void paint_disc(const DiscSpan& d, const CoverageView& cov, std::uint32_t key);
+
+}  // namespace spt::detail

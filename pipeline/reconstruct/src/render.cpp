@@ -150,12 +150,6 @@ std::uint64_t spline_hash(const Splines& sp, std::uint32_t s) {
     return h ^ (h >> 32);
 }
 
-// row[x] = max(row[x], key) over [0, n): vectorized with AVX-512 or AVX2 where the CPU has it (SSE2 has no
-// unsigned 32-bit max).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void raise_to(std::uint32_t* row, int n, std::uint32_t key) {
-    for (int x = 0; x < n; ++x) row[x] = std::max(row[x], key);
-}
-
 bool same_spline(const Splines& sp, std::uint32_t a, std::uint32_t b) {
     const std::uint32_t a0 = sp.spline_cp_offset[a], b0 = sp.spline_cp_offset[b];
     const std::uint32_t n = sp.spline_cp_offset[a + 1] - a0;
@@ -245,6 +239,46 @@ std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std:
 
 namespace {
 
+// What one worker has painted of the clip so far (see detail::CoverageView).
+struct Coverage {
+    PixelRect clip;
+    std::size_t words = 0, col_stride = 0, key_stride = 0;
+    std::vector<std::uint64_t> bits;
+    std::vector<std::uint32_t> keys;
+    void reset(const PixelRect& c) {
+        clip = c;
+        const std::size_t cw = static_cast<std::size_t>(c.x1 - c.x0), ch = static_cast<std::size_t>(c.y1 - c.y0);
+        words = (cw + 63) / 64;
+        col_stride = ch + 8;
+        key_stride = words * 64;
+        bits.assign(words * col_stride, 0);
+        keys.assign(key_stride * ch, 0);
+    }
+    detail::CoverageView view() { return {bits.data(), col_stride, keys.data(), key_stride, clip.y0}; }
+};
+
+// Front to back: nodes come in descending key order, so the first node to cover a pixel is the
+// one the painter's algorithm leaves there, and a disc row over covered pixels costs a word
+// test (no union of discs per node).
+void paint_front(const std::vector<SplinePoint>& samples, Coverage& cov, std::uint32_t key) {
+    const PixelRect& clip = cov.clip;
+    const detail::CoverageView view = cov.view();
+    const SplinePoint* prev = nullptr;
+    for (const SplinePoint& s : samples) {
+        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
+        prev = &s;
+        double R, R2;
+        if (!detail::disc_valid(s, R, R2)) continue;
+        int xl, xh, yl, yh;
+        if (!detail::disc_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) continue;
+        if (!detail::disc_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) continue;
+        const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
+        detail::paint_disc({s.x, s.y, R2, eps, static_cast<double>(clip.x0), static_cast<double>(clip.x1 - 1), yl, yh,
+                            (xl - clip.x0) >> 6, (xh - clip.x0) >> 6},
+                           view, key);
+    }
+}
+
 // Renders `nodes` into the clip rect of `out` (row stride w).
 void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
                   const RenderOptions& opt, std::uint16_t* out) {
@@ -253,48 +287,37 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     const std::vector<std::uint8_t> skip = detail::repeated_splines(ch, paints, opt.threads);
     const std::size_t cw = static_cast<std::size_t>(clip.x1 - clip.x0);
     const std::size_t chh = static_cast<std::size_t>(clip.y1 - clip.y0);
-    const std::size_t npix = cw * chh;
     int threads = std::min(resolve_threads(opt.threads), 16);
     threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), nodes.size() / 4 + 1));
-    std::vector<std::vector<std::uint32_t>> keys(static_cast<std::size_t>(threads));
-    std::vector<RasterScratch> scratch(static_cast<std::size_t>(threads));
-    parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { keys[t].assign(npix, 0); });
-    // Costly nodes first (control points as the cost estimate), so no thread is left with a
-    // big node at the end. The result is a max of paint keys, independent of the order.
-    std::vector<std::uint32_t> order(nodes);
-    if (threads > 1) {
-        const auto& sp = ch.splines;
-        // Malformed offsets cost 0 here; sample_node reports them.
-        auto cost = [&](std::uint32_t n) -> std::uint64_t {
-            const std::uint32_t s0 = sp.node_spline_offset[n], s1 = sp.node_spline_offset[n + 1];
-            if (s0 > s1 || s1 >= sp.spline_cp_offset.size()) return 0;
-            const std::uint32_t c0 = sp.spline_cp_offset[s0], c1 = sp.spline_cp_offset[s1];
-            return c1 > c0 ? c1 - c0 : 0;
-        };
-        std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return cost(a) > cost(b); });
-    }
+    struct Worker {
+        Coverage cov;
+        std::vector<SplinePoint> samples;
+    };
+    std::vector<Worker> workers(static_cast<std::size_t>(threads));
+    parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { workers[t].cov.reset(clip); });
+    // Descending keys: each worker claims nodes in list order, so its own nodes come to it
+    // front to back too, and the highest key over a pixel wins in the merge below.
+    std::vector<std::uint32_t> order(nodes.rbegin(), nodes.rend());
+    std::sort(order.begin(), order.end(),
+              [](std::uint32_t a, std::uint32_t b) { return paint_key(a) > paint_key(b); });
     parallel_for(
         order.size(), threads,
         [&](int worker, std::size_t i) {
             const std::uint32_t n = order[i];
-            RasterScratch& sc = scratch[static_cast<std::size_t>(worker)];
-            std::uint32_t* buf = keys[static_cast<std::size_t>(worker)].data();
-            const std::uint32_t key = paint_key(n);
-            sc.samples.clear();
+            Worker& wk = workers[static_cast<std::size_t>(worker)];
+            wk.samples.clear();
             detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
-                                        opt.max_spacing_px, clip, sc.samples, skip.data());
-            detail::raster_runs(sc.samples, clip, sc.rows, [&](int y, int xb, int xe) {
-                raise_to(buf + static_cast<std::size_t>(y - clip.y0) * cw + (xb - clip.x0), xe - xb, key);
-            });
+                                        opt.max_spacing_px, clip, wk.samples, skip.data());
+            paint_front(wk.samples, wk.cov, paint_key(n));
         },
-        4);
+        1);
     parallel_for(
         chh, threads,
         [&](int, std::size_t j) {
             std::uint16_t* dst = out + (static_cast<std::size_t>(clip.y0) + j) * static_cast<std::size_t>(w) + clip.x0;
             for (std::size_t i = 0; i < cw; ++i) {
                 std::uint32_t k = 0;
-                for (const auto& kb : keys) k = std::max(k, kb[j * cw + i]);
+                for (const Worker& wk : workers) k = std::max(k, wk.cov.keys[j * wk.cov.key_stride + i]);
                 dst[i] = ch.tree.level[k == 0 ? 0 : k - 1];
             }
         },
