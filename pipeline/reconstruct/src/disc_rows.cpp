@@ -276,8 +276,8 @@ void paint_disc_by_rows(const DiscSpan& d, const CoverageView& cov, std::uint32_
 // camera), so they take a scalar loop.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-__attribute__((target("avx512f,avx512vl,avx512dq"))) void paint_disc_avx512(const DiscSpan& d, const CoverageView& cov,
-                                                                            std::uint32_t key) {
+__attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void paint_disc_avx512(
+    const DiscSpan& d, const CoverageView& cov, std::uint32_t key) {
     const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
     const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
     const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
@@ -334,6 +334,31 @@ __attribute__((target("avx512f,avx512vl,avx512dq"))) void paint_disc_avx512(cons
         }
     }
 }
+
+// The disc of sample s within the clip, as paint_disc takes it; false if it has no pixel there.
+// A repeat of the previous sample adds nothing and is skipped.
+[[gnu::always_inline]] inline bool next_disc(const SplinePoint& s, const SplinePoint*& prev, const PixelRect& clip,
+                                             DiscSpan& d) {
+    if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) return false;
+    prev = &s;
+    double R, R2;
+    if (!disc_valid(s, R, R2)) return false;
+    int xl, xh, yl, yh;
+    if (!disc_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) return false;
+    if (!disc_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) return false;
+    d = {s.x, s.y, R2, 1e-10 * (R2 + std::abs(s.x) + 1.0), static_cast<double>(clip.x0), static_cast<double>(clip.x1 - 1),
+         yl, yh, (xl - clip.x0) >> 6, (xh - clip.x0) >> 6};
+    return true;
+}
+
+__attribute__((target("avx512f,avx512vl,avx512dq"))) void paint_samples_avx512(const SplinePoint* samples, std::size_t count,
+                                                                               const PixelRect& clip, const CoverageView& cov,
+                                                                               std::uint32_t key) {
+    const SplinePoint* prev = nullptr;
+    DiscSpan d;
+    for (std::size_t i = 0; i < count; ++i)
+        if (next_disc(samples[i], prev, clip, d)) paint_disc_avx512(d, cov, key);
+}
 #pragma GCC diagnostic pop
 
 }  // namespace
@@ -354,13 +379,19 @@ int merge_disc_rows(const DiscRows& d, double* cur_l, double* cur_r, std::int32_
 
 namespace spt {
 
-void detail::paint_disc(const DiscSpan& d, const CoverageView& cov, std::uint32_t key) {
-    switch (row_kernel()) {
-        case RowKernel::Avx512: return paint_disc_avx512(d, cov, key);
-        case RowKernel::Avx2: return paint_disc_by_rows(d, cov, key, disc_spans_avx2);
-        case RowKernel::Scalar: break;
+void detail::paint_samples(const SplinePoint* samples, std::size_t count, const PixelRect& clip,
+                           const CoverageView& cov, std::uint32_t key) {
+    const RowKernel kernel = row_kernel();
+    if (kernel == RowKernel::Avx512) return paint_samples_avx512(samples, count, clip, cov, key);
+    const SplinePoint* prev = nullptr;
+    DiscSpan d;
+    for (std::size_t i = 0; i < count; ++i) {
+        if (!next_disc(samples[i], prev, clip, d)) continue;
+        if (kernel == RowKernel::Avx2)
+            paint_disc_by_rows(d, cov, key, disc_spans_avx2);
+        else
+            paint_disc_by_rows(d, cov, key, disc_spans_scalar);
     }
-    paint_disc_by_rows(d, cov, key, disc_spans_scalar);
 }
 
 RowKernel best_row_kernel() { return detail::g_best_kernel; }

@@ -312,9 +312,10 @@ struct CoverageView {
     int y0;
 };
 
-// Gives every pixel of the disc's rows yl..yh (within columns [lo, hi]) that no earlier call
-// covered to `key`, and marks it covered. Spans are exact: fast_span where it decides, row_span
-// otherwise. Uses the row kernel that set_row_kernel selects (all give the same pixels).
-void paint_disc(const DiscSpan& d, const CoverageView& cov, std::uint32_t key);
+// Gives every pixel of the samples' discs within `clip` that no earlier call covered to `key`,
+// and marks it covered. Spans are exact: fast_span where it decides, row_span otherwise. Uses
+// the row kernel that set_row_kernel selects (all give the same pixels).
+void paint_samples(const SplinePoint* samples, std::size_t count, const PixelRect& clip, const CoverageView& cov,
+                   std::uint32_t key);
 
 }  // namespace spt::detail

@@ -257,28 +257,6 @@ struct Coverage {
     detail::CoverageView view() { return {bits.data(), col_stride, keys.data(), key_stride, clip.y0}; }
 };
 
-// Front to back: nodes come in descending key order, so the first node to cover a pixel is the
-// one the painter's algorithm leaves there, and a disc row over covered pixels costs a word
-// test (no union of discs per node).
-void paint_front(const std::vector<SplinePoint>& samples, Coverage& cov, std::uint32_t key) {
-    const PixelRect& clip = cov.clip;
-    const detail::CoverageView view = cov.view();
-    const SplinePoint* prev = nullptr;
-    for (const SplinePoint& s : samples) {
-        if (prev != nullptr && prev->x == s.x && prev->y == s.y && prev->r == s.r) continue;
-        prev = &s;
-        double R, R2;
-        if (!detail::disc_valid(s, R, R2)) continue;
-        int xl, xh, yl, yh;
-        if (!detail::disc_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) continue;
-        if (!detail::disc_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) continue;
-        const double eps = 1e-10 * (R2 + std::abs(s.x) + 1.0);
-        detail::paint_disc({s.x, s.y, R2, eps, static_cast<double>(clip.x0), static_cast<double>(clip.x1 - 1), yl, yh,
-                            (xl - clip.x0) >> 6, (xh - clip.x0) >> 6},
-                           view, key);
-    }
-}
-
 // Renders `nodes` into the clip rect of `out` (row stride w).
 void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
                   const RenderOptions& opt, std::uint16_t* out) {
@@ -289,7 +267,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     const std::size_t chh = static_cast<std::size_t>(clip.y1 - clip.y0);
     int threads = std::min(resolve_threads(opt.threads), 16);
     threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), nodes.size() / 4 + 1));
-    struct Worker {
+    struct alignas(64) Worker {  // own cache lines: the sample vectors grow all the time
         Coverage cov;
         std::vector<SplinePoint> samples;
     };
@@ -308,7 +286,10 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             wk.samples.clear();
             detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
                                         opt.max_spacing_px, clip, wk.samples, skip.data());
-            paint_front(wk.samples, wk.cov, paint_key(n));
+            // Front to back: nodes come in descending key order, so the first node to cover a
+            // pixel is the one the painter's algorithm leaves there, and a disc row over covered
+            // pixels costs a word test (no union of discs per node).
+            detail::paint_samples(wk.samples.data(), wk.samples.size(), clip, wk.cov.view(), paint_key(n));
         },
         1);
     parallel_for(
