@@ -283,7 +283,7 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
     const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
     const __m512d eight = _mm512_set1_pd(8.0), zero = _mm512_setzero_pd(), hmin = _mm512_set1_pd(0.01);
     const __m512i none_l = _mm512_set1_epi64(1 << 28), none_r = _mm512_set1_epi64(-(1 << 28));
-    const __m512i ones = _mm512_set1_epi64(-1), zero_i = _mm512_setzero_si512(), s64 = _mm512_set1_epi64(64);
+    const __m512i ones = _mm512_set1_epi64(-1), zero_i = _mm512_setzero_si512();
     const __m512i c63 = _mm512_set1_epi64(63);
     __m512d row = _mm512_add_pd(_mm512_set1_pd(static_cast<double>(d.yl)), _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0));
     const std::size_t j_first = static_cast<std::size_t>(d.yl - cov.y0);
@@ -309,8 +309,9 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
             const __m512i r = _mm512_mask_mov_epi64(none_r, filled, _mm512_cvtpd_epi64(rc));
             for (int w = d.wl; w <= d.wh; ++w) {
                 const __m512i base = _mm512_set1_epi64(64 * w);
-                const __m512i lo = _mm512_min_epi64(_mm512_max_epi64(_mm512_sub_epi64(l, base), zero_i), s64);
-                const __m512i hi = _mm512_min_epi64(_mm512_max_epi64(_mm512_sub_epi64(_mm512_add_epi64(base, c63), r), zero_i), s64);
+                // Shift counts past 63 give 0, so only negative counts need clamping.
+                const __m512i lo = _mm512_max_epi64(_mm512_sub_epi64(l, base), zero_i);
+                const __m512i hi = _mm512_max_epi64(_mm512_sub_epi64(_mm512_add_epi64(base, c63), r), zero_i);
                 const __m512i m = _mm512_and_si512(_mm512_sllv_epi64(ones, lo), _mm512_srlv_epi64(ones, hi));
                 std::uint64_t* at = cov.bits + static_cast<std::size_t>(w) * cov.col_stride + j;
                 const __m512i have = _mm512_loadu_si512(at);
@@ -335,6 +336,17 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
     }
 }
 
+// [floor(c - R), ceil(c + R)] within [clip_lo, clip_hi]: every row (column) the disc covers,
+// and at most one more on each side. A rounding error in c -/+ R can only move an end past
+// a row at distance R + 1 - 1e-15 or more, which the disc does not cover.
+[[gnu::always_inline]] inline bool tight_range(double c, double R, int clip_lo, int clip_hi, int& lo, int& hi) {
+    const double vl = clampd(std::floor(c - R), clip_lo - 1.0, clip_hi + 1.0);
+    const double vh = clampd(std::ceil(c + R), clip_lo - 1.0, clip_hi + 1.0);
+    lo = std::max(static_cast<int>(vl), clip_lo);
+    hi = std::min(static_cast<int>(vh), clip_hi);
+    return lo <= hi;
+}
+
 // The disc of sample s within the clip, as paint_disc takes it; false if it has no pixel there.
 // A repeat of the previous sample adds nothing and is skipped.
 [[gnu::always_inline]] inline bool next_disc(const SplinePoint& s, const SplinePoint*& prev, const PixelRect& clip,
@@ -344,8 +356,8 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
     double R, R2;
     if (!disc_valid(s, R, R2)) return false;
     int xl, xh, yl, yh;
-    if (!disc_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) return false;
-    if (!disc_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) return false;
+    if (!tight_range(s.x, R, clip.x0, clip.x1 - 1, xl, xh)) return false;
+    if (!tight_range(s.y, R, clip.y0, clip.y1 - 1, yl, yh)) return false;
     d = {s.x, s.y, R2, 1e-10 * (R2 + std::abs(s.x) + 1.0), static_cast<double>(clip.x0), static_cast<double>(clip.x1 - 1),
          yl, yh, (xl - clip.x0) >> 6, (xh - clip.x0) >> 6};
     return true;
