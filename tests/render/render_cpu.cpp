@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "spt/container.hpp"
 #include "spt/render.hpp"
@@ -21,5 +22,22 @@ int main(int argc, char** argv) {
         best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
     }
     std::printf("single-thread full render: %.2f ms (best of %d)\n", best, reps);
+    // The sampler alone: every spline of every node (no repeated-spline skipping), best of N.
+    const spt::Channel& ch = doc.channels[0];
+    std::vector<spt::SplinePoint> samples;
+    std::size_t count = 0;
+    double best_sampling = 1e30;
+    for (int r = 0; r < reps; ++r) {
+        const auto t = std::chrono::steady_clock::now();
+        count = 0;
+        for (std::uint32_t n = 1; ch.has_splines && n < ch.tree.size(); ++n) {
+            samples.clear();
+            spt::sample_node(ch.splines, n, spt::kDefaultSampleSpacing, samples);
+            count += samples.size();
+        }
+        best_sampling = std::min(best_sampling, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
+    }
+    std::printf("sampling alone: %.2f ms for %zu samples of %zu splines (best of %d)\n", best_sampling, count,
+                ch.splines.degree.size(), reps);
     return 0;
 }

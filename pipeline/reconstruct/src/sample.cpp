@@ -111,6 +111,7 @@ struct Refiner {
     const Eval& eval;
     const Spacing& spacing;
     std::vector<SplinePoint>& out;
+    bool straight = false;  // a segment with a linear radius: its midpoints never bulge
     std::size_t budget = kMaxSamplesPerSpline - 1;
 
     void refine(double ta, const SplinePoint& a, double tb, const SplinePoint& b, int depth) {
@@ -121,7 +122,7 @@ struct Refiner {
             bool split = d2 > spacing.gap2(a, b);
             SplinePoint m{};
             bool have = false;
-            if (!split && spacing.depth > 0.0 && d2 > 1.0) {
+            if (!split && !straight && spacing.depth > 0.0 && d2 > 1.0) {
                 m = eval(tm);
                 have = true;
                 const double ex = m.x - 0.5 * (a.x + b.x), ey = m.y - 0.5 * (a.y + b.y);
@@ -146,7 +147,7 @@ struct Refiner {
 template <class Eval, class TOf>
 void walk(const Eval& eval, TOf&& t_of, double length, double cap, const SplinePoint& first,
           const SplinePoint& last, const Spacing& spacing, std::vector<SplinePoint>& out) {
-    Refiner<Eval> refiner{eval, spacing, out};
+    Refiner<Eval> refiner{eval, spacing, out, true};
     out.push_back(first);
     SplinePoint prev = first;
     double tprev = 0.0, pos = 0.0;
