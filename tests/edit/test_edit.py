@@ -756,7 +756,8 @@ class Batch(EditCase):
         self.assertEqual(r.returncode, 66, err)  # the missing input came first
         self.assertIn("missing.spt", err)
         self.assertIn("node 1 does not exist", err)
-        self.assertIn("flat.spt", [l for l in err.splitlines() if "node 1" in l][0])
+        node_line = [l for l in err.splitlines() if "node 1" in l][0]
+        self.assertEqual(node_line.count("flat.spt"), 1, node_line)  # named once ("X edited by S: ...")
         self.assertIn("3 of 4 jobs failed", err)
         self.assertEqual([os.path.exists(self.path(p)) for p in ("a.spt", "b.spt", "b.png", "c.png", "d.spt", "d.bogus")],
                          [False, False, False, True, False, False])

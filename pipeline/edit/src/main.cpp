@@ -143,18 +143,14 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
     };
 
     spt::edit::SourceCache sources;  // paste sources: read-only, loaded once for every job
-    std::size_t failed = 0;
+    std::size_t failed = 0, first_line = 0;
     int first_code = 0;
-    std::string first_where;
     const auto report_failure = [&](const spt::edit::Job& job) {
         const spt::Failure f = spt::current_failure();
-        const std::string where = shown + ":" + std::to_string(job.line);
-        // Most messages start with the path they are about; the input is named once.
-        const bool names_input = f.message.starts_with(job.input + ": ");
-        std::cerr << "splinetree-edit: " << where << ": " << (names_input ? "" : job.input + ": ") << f.message << "\n";
+        std::cerr << spt::job_failure_line("splinetree-edit", shown, job.line, job.input, f.message);
         if (failed++ == 0) {
             first_code = f.exit_code;
-            first_where = where;
+            first_line = job.line;
         }
     };
     std::future<void> writing;  // the image write and commit of jobs[writing_job]
@@ -188,11 +184,7 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
         writing_job = i;
     }
     settle();
-    if (failed > 0)
-        throw spt::Error(first_code, std::to_string(failed) + " of " + std::to_string(jobs.size()) +
-                                         (jobs.size() == 1 ? " job" : " jobs") + " failed (the first: " + first_where + ")");
-    if (!common.quiet)
-        std::cerr << "splinetree-edit: " << jobs.size() << (jobs.size() == 1 ? " job" : " jobs") << " done (" << shown << ")\n";
+    spt::finish_batch("splinetree-edit", shown, jobs.size(), failed, first_code, first_line, common.quiet);
 }
 
 }  // namespace

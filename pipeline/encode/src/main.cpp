@@ -110,9 +110,7 @@ void run_batch(const std::string& list, const spt::EncodeParams& params, int thr
         } catch (const std::exception&) {
             const spt::Failure f = spt::current_failure();
             code[i] = f.exit_code;
-            // Most messages start with the path they are about; the image is named once.
-            text = "splinetree-encode: " + name + ":" + std::to_string(job.line) + ": " +
-                   (f.message.starts_with(job.image + ": ") ? "" : job.image + ": ") + f.message + "\n";
+            text = spt::job_failure_line("splinetree-encode", name, job.line, job.image, f.message);
         }
         const std::lock_guard lock(spt::stderr_mutex());  // not while another job reads its image
         said[i] = std::move(text);
@@ -124,13 +122,7 @@ void run_batch(const std::string& list, const spt::EncodeParams& params, int thr
             ++failed;
             first = i;
         }
-    if (failed > 0)
-        throw spt::Error(code[first], std::to_string(failed) + " of " + std::to_string(jobs.size()) +
-                                          (jobs.size() == 1 ? " job" : " jobs") + " failed (the first: " + name + ":" +
-                                          std::to_string(jobs[first].line) + ")");
-    if (!o.quiet)
-        std::cerr << "splinetree-encode: " << jobs.size() << (jobs.size() == 1 ? " job" : " jobs") << " done (" << name
-                  << ")\n";
+    spt::finish_batch("splinetree-encode", name, jobs.size(), failed, code[first], jobs[first].line, o.quiet);
 }
 
 }  // namespace

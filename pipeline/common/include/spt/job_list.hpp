@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstring>
+#include <iostream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -45,6 +46,26 @@ inline std::vector<ListLine> split_job_list(std::string_view text) {
 // A usage error about one line of list `name`: "NAME:LINE: what".
 [[noreturn]] inline void bad_list_line(const std::string& name, std::size_t line, const std::string& what) {
     fail(kExitUsage, name + ":" + std::to_string(line) + ": " + what);
+}
+
+// The line a failed job prints: "TOOL: LIST:LINE: INPUT: message". Most messages start with the
+// path they are about ("INPUT: ..." or "INPUT edited by ..."); the input is then named once.
+inline std::string job_failure_line(const std::string& tool, const std::string& list, std::size_t line,
+                                    const std::string& input, const std::string& message) {
+    const bool names_input = message.starts_with(input + ": ") || message.starts_with(input + " ");
+    return tool + ": " + list + ":" + std::to_string(line) + ": " + (names_input ? "" : input + ": ") + message + "\n";
+}
+
+// The end of a batch of `jobs` jobs: with failures, an error carrying the first one's exit code
+// ("N of M jobs failed (the first: LIST:LINE)"); otherwise "TOOL: M jobs done (LIST)" on stderr
+// unless quiet.
+inline void finish_batch(const std::string& tool, const std::string& list, std::size_t jobs, std::size_t failed,
+                         int first_code, std::size_t first_line, bool quiet) {
+    const char* noun = jobs == 1 ? " job" : " jobs";
+    if (failed > 0)
+        throw Error(first_code, std::to_string(failed) + " of " + std::to_string(jobs) + noun + " failed (the first: " +
+                                    list + ":" + std::to_string(first_line) + ")");
+    if (!quiet) std::cerr << tool << ": " << jobs << noun << " done (" << list << ")\n";
 }
 
 // --batch decides what a tool's positional arguments are, so it is looked for before parsing
