@@ -15,7 +15,9 @@ option(SPLINETREE_BENCH "Build the benchmarks in tools/bench" ON)
 
 add_compile_options(-Wall -Wextra -Werror)
 if(SPLINETREE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1 (after the build type's -O3) compiles in half the time and is the level the sanitizers'
+  # documentation suggests; asserts stay on (-UNDEBUG).
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -UNDEBUG)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
