@@ -768,6 +768,33 @@ TEST(RenderDocument, AContainerWithoutChannelsHasNothingToRender) {
     EXPECT_THROW((void)planes_to_interleaved(none, &channels), Error);
 }
 
+TEST(RenderDocument, OnlyThePlanesAnImageHoldsAreRendered) {
+    // Up to 255 channels are allowed; an image file gets Y Cb Cr (as RGB) and a last A.
+    Document doc;
+    doc.width = 48;
+    doc.height = 40;
+    for (const char* name : {"Y", "Cb", "Cr", "Extra", "A"}) {
+        Channel ch = test::random_channel(7, 60, 48, 40, TreeKind::Max, 0.02);
+        ch.name = name;
+        doc.channels.push_back(std::move(ch));
+    }
+    const PlaneImage planes = render_document(doc, RenderOptions{});
+    ASSERT_EQ(planes.planes.size(), 5u);
+    for (std::size_t i = 0; i < 5; ++i) {
+        SCOPED_TRACE(planes.names[i]);
+        if (i == 3) {
+            EXPECT_TRUE(planes.planes[i].empty());
+        } else {
+            EXPECT_EQ(planes.planes[i], render_channel(doc.channels[i], 48, 40));
+        }
+    }
+    int channels = 0;
+    EXPECT_EQ(planes_to_interleaved(planes, &channels).size(), 48u * 40u * 4u);
+    EXPECT_EQ(channels, 4);
+    EXPECT_FALSE(plane_is_written({"L", "A", "X"}, 1));
+    EXPECT_TRUE(plane_is_written({"L", "A", "X", "A"}, 3));
+}
+
 TEST(RenderDocument, AContainerOfNoPixelsIsDataNotAnOutputError) {
     // The format allows a 0xN image, which no image file holds: the write failed blaming the
     // output (exit 73).

@@ -138,13 +138,25 @@ PlaneImage read_image(const std::string& path, const ImageReadOptions& options) 
     return image;
 }
 
+namespace {
+bool colour_planes(const std::vector<std::string>& names) { return names.size() >= 3 && names[0] == "Y"; }
+bool alpha_plane(const std::vector<std::string>& names) { return !names.empty() && names.back() == "A"; }
+}  // namespace
+
+bool plane_is_written(const std::vector<std::string>& names, std::size_t i) {
+    return i < (colour_planes(names) ? 3u : 1u) || (alpha_plane(names) && i + 1 == names.size());
+}
+
 std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* channels_out) {
     const std::uint64_t pixels = std::uint64_t(image.width) * image.height;
-    const bool colour = image.names.size() >= 3 && image.names[0] == "Y";
-    const bool alpha = !image.names.empty() && image.names.back() == "A";
+    const bool colour = colour_planes(image.names);
+    const bool alpha = alpha_plane(image.names);
     const int channels = (colour ? 3 : 1) + (alpha ? 1 : 0);
     if (image.planes.size() != image.names.size() || image.planes.size() < std::size_t(channels))
         fail(kExitData, "no image planes to write (the container has no channels)");
+    for (std::size_t i = 0; i < image.planes.size(); ++i)
+        if (plane_is_written(image.names, i) && image.planes[i].size() != pixels)
+            fail(kExitData, "image plane " + image.names[i] + " does not hold " + std::to_string(pixels) + " samples");
     const int max_value = image.bit_depth == 8 ? 255 : 65535;
     std::vector<std::uint16_t> out(pixels * channels);
     for (std::uint64_t p = 0; p < pixels; ++p) {

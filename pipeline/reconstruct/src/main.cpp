@@ -85,8 +85,13 @@ int main(int argc, char** argv) {
                     mask = spt::naming_file(input,
                                             [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
             } else {
+                for (const auto& c : doc.channels) planes.names.push_back(c.name);
                 for (const auto& c : doc.channels) {
-                    planes.names.push_back(c.name);
+                    // An image file holds at most four planes; --raw-channels writes them all.
+                    if (!raw_channels && !spt::plane_is_written(planes.names, planes.planes.size())) {
+                        planes.planes.emplace_back();
+                        continue;
+                    }
                     if (source == "tree") {
                         if (c.pixel_node.size() != std::size_t(w) * h)
                             spt::fail(spt::kExitData, input + ": channel " + c.name +

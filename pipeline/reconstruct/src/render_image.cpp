@@ -22,8 +22,11 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     for (const Channel& c : doc.channels) {
         if (!c.has_splines) fail(kExitData, "channel " + c.name + " has no splines: nothing to render");
         planes.names.push_back(c.name);
-        planes.planes.push_back(render_channel(c, int(doc.width), int(doc.height), all));
     }
+    for (std::size_t i = 0; i < doc.channels.size(); ++i)
+        planes.planes.push_back(plane_is_written(planes.names, i)
+                                    ? render_channel(doc.channels[i], int(doc.width), int(doc.height), all)
+                                    : std::vector<std::uint16_t>{});
     return planes;
 }
 

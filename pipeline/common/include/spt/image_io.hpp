@@ -45,8 +45,12 @@ PlaneImage read_image(const std::string& path, const ImageReadOptions& options);
 std::mutex& stderr_mutex();
 
 // Planes (gray | Y Cb Cr, optional alpha) back to interleaved gray/RGB(A) samples at the
-// same bit depth.
+// same bit depth. Only the planes plane_is_written names are read (the others may be empty).
 std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* channels_out);
+// Whether planes_to_interleaved reads plane i of planes named `names`: Y Cb Cr (or the gray
+// plane) and a last plane named A. A container may hold up to 255 channels; an image file
+// gets at most four, so the others need no rendering.
+bool plane_is_written(const std::vector<std::string>& names, std::size_t i);
 
 // Writes interleaved samples. The format follows the extension (png, tif/tiff, pgm/ppm/pnm,
 // exr, ...). bit_depth 8/16 for integer formats; EXR is written as half floats, mapping levels

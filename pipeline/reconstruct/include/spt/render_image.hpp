@@ -10,8 +10,9 @@
 
 namespace spt {
 
-// All channels rendered from their splines (options.node_subset is ignored here). Throws
-// spt::Error(kExitData) if a channel has no splines.
+// The channels an image file holds (plane_is_written) rendered from their splines, the others
+// left empty (options.node_subset is ignored here). Throws spt::Error(kExitData) if a channel
+// has no splines.
 // Throws spt::Error(kExitData) for a container of no pixels (width or height 0), which the
 // format allows but no image file can hold.
 void require_pixels(const Document& doc);
