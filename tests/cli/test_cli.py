@@ -159,6 +159,17 @@ class BadInput(Workdir):
             f.write(b"P5\n100000 100000\n255\n" + b"\0" * 64)
         self.expect_failure(["tree", self.path("huge.pgm")], 65, "max-pixels")
 
+    def test_netpbm_maxval_out_of_range_is_refused(self):
+        # OpenImageIO scales by maxval unchecked: maxval 0 read every sample as white.
+        for name, header in (("zero.pgm", b"P5\n# comment\n4 4\n0\n"), ("ascii.pgm", b"P2 2 2 0\n"),
+                             ("wide.ppm", b"P6\n2 2\n70000\n")):
+            with open(self.path(name), "wb") as f:
+                f.write(header + bytes(range(5, 53)))
+            self.expect_failure(["tree", self.path(name)], 65, name + ": Netpbm maxval")
+        with open(self.path("fine.pgm"), "wb") as f:
+            f.write(b"P5\n4 4\n# after the size\n1\n" + bytes([0, 1] * 8))
+        st("tree", self.path("fine.pgm"), "-o", self.path("fine.spt"), "-q")
+
     def test_header_larger_than_the_data_fails_without_allocating_it(self):
         # 16000x16000 is under --max-pixels: the reader itself must notice the missing rows, and
         # before holding the 256 M samples the header claims (peak memory of the child process).

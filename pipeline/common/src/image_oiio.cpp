@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <limits>
+#include <string_view>
 #include <type_traits>
 
 #include <OpenImageIO/imageio.h>
@@ -118,6 +120,34 @@ void unpremultiply(std::vector<T>& values, int channels, int alpha) {
     }
 }
 
+// The maxval of a P2, P3, P5 or P6 Netpbm header (-1 for other files, or a header cut short):
+// OpenImageIO scales samples by it without checking it, so maxval 0 turned any file white.
+long pnm_maxval(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return -1;
+    char head[1024];
+    const ssize_t got = ::read(fd, head, sizeof head);
+    ::close(fd);
+    if (got < 2 || head[0] != 'P' || std::string_view("2356").find(head[1]) == std::string_view::npos) return -1;
+    long fields[3];
+    ssize_t at = 2;
+    for (long& field : fields) {
+        for (;;) {  // white space and comments up to the next number
+            while (at < got && std::isspace(static_cast<unsigned char>(head[at]))) ++at;
+            if (at < got && head[at] == '#') {
+                while (at < got && head[at] != '\n') ++at;
+                continue;
+            }
+            break;
+        }
+        if (at >= got || !std::isdigit(static_cast<unsigned char>(head[at]))) return -1;
+        field = 0;
+        for (; at < got && std::isdigit(static_cast<unsigned char>(head[at])); ++at)
+            field = std::min(field * 10 + (head[at] - '0'), 1L << 40);
+    }
+    return fields[2];
+}
+
 void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image) {
     // Keep alpha unassociated, as stored: OIIO would otherwise premultiply colour by alpha.
     OIIO::ImageSpec config;
@@ -181,6 +211,11 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
                                 ") and none is alpha: supported are gray, gray+alpha, RGB and RGBA");
     }
     image.format_name = input->format_name();
+    if (image.format_name == "pnm") {
+        const long maxval = pnm_maxval(path);
+        if (maxval == 0 || maxval > 65535)
+            fail(kExitData, path + ": Netpbm maxval " + std::to_string(maxval) + " (must be 1 to 65535)");
+    }
     // Straight colour is what the tree sees and the writers store. OpenEXR stores associated
     // alpha by definition, a TIFF does unless marked unassociated (its reader marks the spec when
     // asked to keep such alpha as stored), and OpenImageIO 2.4 premultiplies WebP whatever it is
