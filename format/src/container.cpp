@@ -828,7 +828,7 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
 }
 
 Document read_container(const std::string& path) {
-    return deserialize(read_container_bytes(path), path == "-" ? "<stdin>" : path);
+    return deserialize(read_container_bytes(path), shown_path(path));
 }
 
 void write_container(const Document& doc, const std::string& path, int threads) {

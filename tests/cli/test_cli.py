@@ -765,6 +765,19 @@ class CommonCli(Workdir):
         self.assertEqual(json.loads(r.stdout)["x"], 1)
 
 
+    def test_stdin_is_named_as_the_reader_names_it(self):
+        # Stage messages said "-: ..." where the container reader says "<stdin>: ...".
+        blob = open(self.lossless(), "rb").read()
+        for args, needle in ((["reconstruct", "-", "-o", self.path("x.png"), "--mask", "99"], "<stdin>: --mask 99"),
+                             (["reconstruct", "-", "-o", self.path("x.png"), "--channel", "Q"], "<stdin>: no channel"),
+                             (["locate", "-", "1"], "<stdin>: pixel coordinates"),
+                             (["icicle", "-", "-o", self.path("x.svg"), "--zoom", "99"], "<stdin>: --zoom 99")):
+            r = st(*args, stdin=blob, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn(needle, r.stderr.decode())
+            self.assertNotIn("-: ", r.stderr.decode())
+
+
 class FrontCommand(unittest.TestCase):
     def test_help_lists_the_stages(self):
         out = st("--help").stdout.decode()

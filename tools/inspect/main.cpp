@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions&) {
             const std::vector<std::uint8_t> bytes = spt::read_container_bytes(file);
-            const std::string name = file == "-" ? "<stdin>" : file;
+            const std::string name = spt::shown_path(file);
             const spt::ContainerInfo info = spt::list_chunks(bytes, name);
             const spt::Document doc = spt::deserialize(bytes, name);
             if (raw_meta) {

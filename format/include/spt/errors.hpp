@@ -23,6 +23,9 @@ struct Error : std::runtime_error {
 
 [[noreturn]] inline void fail(int code, const std::string& message) { throw Error(code, message); }
 
+// How messages name a path: '-' (stdin) is "<stdin>", as the container reader says it.
+inline std::string shown_path(const std::string& path) { return path == "-" ? "<stdin>" : path; }
+
 // Runs `step`; an spt::Error it throws gets `file: ` in front unless its message names the file
 // already (stage errors say what is wrong with the data, the caller knows which file held it).
 template <class Step>
@@ -30,9 +33,9 @@ decltype(auto) naming_file(const std::string& file, Step&& step) {
     try {
         return step();
     } catch (const Error& e) {
-        const std::string what = e.what();
-        if (what.starts_with(file + ":")) throw;
-        fail(e.exit_code, file + ": " + what);
+        const std::string what = e.what(), shown = shown_path(file);
+        if (what.starts_with(shown + ":")) throw;
+        fail(e.exit_code, shown + ": " + what);
     }
 }
 

@@ -31,7 +31,7 @@ std::vector<Job> parse_job_list(std::string_view text, const std::string& name) 
 std::vector<Job> read_job_list(const std::string& path) {
     const std::vector<std::uint8_t> bytes = read_file_bytes(path);
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    return parse_job_list(text, path == "-" ? "<stdin>" : path);
+    return parse_job_list(text, spt::shown_path(path));
 }
 
 }  // namespace spt::edit

@@ -30,7 +30,7 @@ nlohmann::json report_line(const spt::edit::Script& script, const spt::edit::Ope
 // How errors name a document the scripts edited: its input and the scripts (an edit can be what
 // made it unwritable or unrenderable, e.g. points moved to infinity).
 std::string edited_name(const std::string& input, const std::vector<spt::edit::Script>& scripts) {
-    std::string name = input + " edited by ";
+    std::string name = spt::shown_path(input) + " edited by ";
     for (std::size_t i = 0; i < scripts.size(); ++i) {
         if (i > 0) name += ", ";
         name += scripts[i].file;
@@ -124,7 +124,7 @@ void run_batch(const std::string& list, const std::vector<std::string>& script_p
     if ((list == "-") + std::count(script_paths.begin(), script_paths.end(), "-") > 1)
         spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the job list and the scripts");
     const std::vector<spt::edit::Job> jobs = spt::edit::read_job_list(list);
-    const std::string shown = list == "-" ? "<stdin>" : list;
+    const std::string shown = spt::shown_path(list);
     if (jobs.empty()) spt::fail(spt::kExitNoInput, shown + ": no jobs (every line is blank or a comment)");
     std::vector<spt::edit::Script> scripts;
     for (const auto& s : script_paths) scripts.push_back(spt::edit::read_script(s));

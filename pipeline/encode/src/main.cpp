@@ -65,7 +65,7 @@ struct Job {
 // jobs writing one file or a job writing over another's image (jobs run at once).
 std::vector<Job> read_jobs(const std::string& list) {
     const std::vector<std::uint8_t> bytes = spt::read_file_bytes(list);
-    const std::string name = list == "-" ? "<stdin>" : list;
+    const std::string name = spt::shown_path(list);
     std::vector<Job> jobs;
     for (const spt::ListLine& l : spt::split_job_list({reinterpret_cast<const char*>(bytes.data()), bytes.size()})) {
         auto bad = [&](const std::string& what) { spt::bad_list_line(name, l.line, what); };
@@ -98,7 +98,7 @@ std::vector<Job> read_jobs(const std::string& list) {
 // come out in list order whatever finishes first; the exit code is the first failure's.
 void run_batch(const std::string& list, const spt::EncodeParams& params, int threads, const Options& o) {
     const std::vector<Job> jobs = read_jobs(list);
-    const std::string name = list == "-" ? "<stdin>" : list;
+    const std::string name = spt::shown_path(list);
     std::vector<std::optional<std::string>> said(jobs.size());
     std::vector<int> code(jobs.size(), 0);
     std::size_t next_to_say = 0;

@@ -112,23 +112,23 @@ int main(int argc, char** argv) {
             options.color_by = spt::parse_color_by(color_by);
             options.min_item_px = merge_below;
             options.bit_depth = doc.bit_depth;
-            if (channel.tree.size() == 0) spt::fail(spt::kExitData, input + ": channel " + channel.name + " has no nodes");
+            if (channel.tree.size() == 0) spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + channel.name + " has no nodes");
             if (std::size_t(zoom) >= channel.tree.size())
-                spt::fail(spt::kExitUsage, input + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
+                spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
                                                std::to_string(channel.tree.size() - 1) + ")");
             options.zoom = std::uint32_t(zoom);
             if (!select.empty()) {
                 try {
                     options.selected = spt::parse_node_list(select, channel.tree.size());
                 } catch (const spt::Error& e) {
-                    spt::fail(e.exit_code, input + ": --select: " + e.what());
+                    spt::fail(e.exit_code, spt::shown_path(input) + ": --select: " + e.what());
                 }
             }
             spt::IcicleScene scene;
             try {
                 scene = spt::build_icicle_scene(channel, options);
             } catch (const spt::Error& e) {
-                spt::fail(e.exit_code, input + ": " + e.what());
+                spt::fail(e.exit_code, spt::shown_path(input) + ": " + e.what());
             }
             std::vector<std::uint8_t> image;
             const int iw = int(doc.width), ih = int(doc.height);
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
             // plot's width times its height.
             constexpr int kMaxImageSide = 65535;
             if (with_image && (ih > kMaxImageSide || iw > kMaxImageSide))
-                spt::fail(spt::kExitUsage, input + ": --with-image shows images up to " + std::to_string(kMaxImageSide) +
+                spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --with-image shows images up to " + std::to_string(kMaxImageSide) +
                                                " pixels a side; this one is " + std::to_string(iw) + "x" + std::to_string(ih));
             if (with_image) image = image_rgb(doc, channel, options.selected, common.threads, input);
             // Small images are shown enlarged (nearest neighbour, an integer factor) up to the panel's height.

@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
             const spt::Document doc = spt::read_container(input);
             spt::naming_file(input, [&] { spt::require_pixels(doc); });
             const double decode_ms = ms_since(start);
-            if (doc.channels.empty()) spt::fail(spt::kExitData, input + ": container has no channels");
+            if (doc.channels.empty()) spt::fail(spt::kExitData, spt::shown_path(input) + ": container has no channels");
             const int w = int(doc.width), h = int(doc.height);
             const spt::Channel& selected = spt::pick_channel(doc, channel_name, input);
             const bool all_splines = [&] {
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
             if (source == "tree" && (!nodes_text.empty() || interpolate))
                 spt::fail(spt::kExitUsage, "--nodes and --interpolate render splines: not with --source tree");
             if (source == "splines" && !all_splines)
-                spt::fail(spt::kExitData, input + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
+                spt::fail(spt::kExitData, spt::shown_path(input) + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
                                                   "or use --source tree");
 
             start = Clock::now();
@@ -77,8 +77,8 @@ int main(int argc, char** argv) {
             std::vector<std::uint8_t> mask;
             if (mask_node >= 0) {
                 if (std::size_t(mask_node) >= selected.tree.size())
-                    spt::fail(spt::kExitUsage, input + ": --mask " + std::to_string(mask_node) + " is not a node");
-                if (!selected.has_splines) spt::fail(spt::kExitData, input + ": --mask needs splines");
+                    spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --mask " + std::to_string(mask_node) + " is not a node");
+                if (!selected.has_splines) spt::fail(spt::kExitData, spt::shown_path(input) + ": --mask needs splines");
                 if (mask_node == 0)
                     mask.assign(std::size_t(w) * h, 1);  // the root is the whole image (the background)
                 else
@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
                     }
                     if (source == "tree") {
                         if (c.pixel_node.size() != std::size_t(w) * h)
-                            spt::fail(spt::kExitData, input + ": channel " + c.name +
+                            spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + c.name +
                                                           " has no pixel map: --source tree needs a lossless container "
                                                           "(tree output, or encode/pack with --lossless)");
                         planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
                 for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
                     for (int k = 0; k < 3; ++k)
                         rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour_channels == 3 ? k : 0)] >> shift);
-                if (!selected.has_splines) spt::fail(spt::kExitData, input + ": overlays need splines");
+                if (!selected.has_splines) spt::fail(spt::kExitData, spt::shown_path(input) + ": overlays need splines");
                 std::vector<std::uint32_t> chosen;
                 if (!highlight.empty()) {
                     chosen = spt::naming_file(input, [&] { return spt::parse_node_list(highlight, selected.tree.size()); });

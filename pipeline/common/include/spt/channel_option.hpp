@@ -12,7 +12,7 @@ namespace spt {
 // The channel called `name`, or with that index; empty = the first. Errors name `file`:
 // 65 when the container has no channels, 64 for an unknown name (listing the channels).
 inline const Channel& pick_channel(const Document& doc, const std::string& name, const std::string& file) {
-    if (doc.channels.empty()) fail(kExitData, file + ": container has no channels");
+    if (doc.channels.empty()) fail(kExitData, shown_path(file) + ": container has no channels");
     if (name.empty()) return doc.channels.front();
     for (const auto& c : doc.channels)
         if (c.name == name) return c;
@@ -22,7 +22,7 @@ inline const Channel& pick_channel(const Document& doc, const std::string& name,
     }
     std::string names;
     for (const auto& c : doc.channels) names += (names.empty() ? "" : ", ") + c.name;
-    fail(kExitUsage, file + ": no channel '" + name + "' (channels: " + names + ", or an index)");
+    fail(kExitUsage, shown_path(file) + ": no channel '" + name + "' (channels: " + names + ", or an index)");
 }
 
 }  // namespace spt
