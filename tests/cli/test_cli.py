@@ -524,6 +524,31 @@ class ImageFormatLimits(Workdir):
                    self.path("no", "x.png") + ": cannot create: folder")
 
 
+class Orientation(Workdir):
+    def test_exif_orientation_is_kept_for_viewers(self):
+        # A phone photo's pixels are stored sideways with an orientation tag; the rebuilt image
+        # must carry the tag, or it displays rotated.
+        from PIL import Image
+        exif = Image.Exif()
+        exif[0x0112] = 6
+        Image.fromarray(data.camera()[:48, :64]).save(self.path("phone.jpg"), exif=exif.tobytes(), quality=95)
+        st("encode", self.path("phone.jpg"), "-o", self.path("p.spt"), "-q")
+        meta = json.loads(st("inspect", self.path("p.spt"), "--json").stdout)["meta"]
+        self.assertEqual(meta["input"]["orientation"], 6)
+        for out in ("r.tif", "r.jpg"):
+            st("reconstruct", self.path("p.spt"), "-o", self.path(out))
+            with Image.open(self.path(out)) as im:
+                self.assertEqual(im.getexif().get(0x0112), 6, out)
+                self.assertEqual(im.size, (64, 48))  # pixels as stored
+        # An upright input gets no tag.
+        io.imsave(self.path("up.png"), data.camera()[:48, :64], check_contrast=False)
+        st("encode", self.path("up.png"), "-o", self.path("u.spt"), "-q")
+        self.assertNotIn("orientation", json.loads(st("inspect", self.path("u.spt"), "--json").stdout)["meta"]["input"])
+        st("reconstruct", self.path("u.spt"), "-o", self.path("u.tif"))
+        with Image.open(self.path("u.tif")) as im:
+            self.assertIn(im.getexif().get(0x0112), (None, 1))
+
+
 class OutputPaths(Workdir):
     """Outputs land through symbolic links and into FIFOs and devices; they never replace them."""
 

@@ -20,10 +20,11 @@ struct RawImage {
     bool from_float = false;
     double float_lo = 0.0, float_hi = 1.0;
     std::string format_name;  // OIIO's
+    int orientation = 1;      // EXIF/TIFF orientation 1..8 (pixels are as stored; 1 = upright)
     std::vector<std::uint16_t> samples;
 };
 
-inline constexpr int kImageBackendAbi = 2;
+inline constexpr int kImageBackendAbi = 3;
 
 // Both functions throw spt::Error with the messages and exit codes of image_io.hpp.
 struct ImageBackend {
@@ -33,10 +34,11 @@ struct ImageBackend {
     void (*read)(const std::string& path, std::uint64_t max_pixels, RawImage& out);
     // Writes `samples` to `file` (the writer chosen by its extension; EXR gets half floats mapped
     // back through float_lo/hi when from_float); `shown` is the path named in errors. With
-    // last_is_alpha the last channel is straight alpha (premultiplied into EXR colour).
+    // last_is_alpha the last channel is straight alpha (premultiplied into EXR colour). An
+    // orientation other than 1 is stored for viewers (formats with an orientation tag).
     void (*write)(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                   int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                  double float_hi, bool from_float, bool last_is_alpha);
+                  double float_hi, bool from_float, bool last_is_alpha, int orientation);
 };
 
 }  // namespace spt

@@ -91,6 +91,7 @@ PlaneImage read_image(const std::string& path, const ImageReadOptions& options) 
     image.width = raw.width;
     image.height = raw.height;
     image.source_format = raw.format_name;
+    image.orientation = raw.orientation;
     image.bit_depth = raw.bit_depth;
     image.from_float = raw.from_float;
     image.float_lo = raw.float_lo;
@@ -173,7 +174,7 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
 
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                       double float_hi, bool from_float, bool last_is_alpha) {
+                       double float_hi, bool from_float, bool last_is_alpha, int orientation) {
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
     const OutputPlace place = output_place(path);
@@ -192,7 +193,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
     const bool durable = durable_writes() && !place.through;
     try {
         backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
-                        last_is_alpha);
+                        last_is_alpha, orientation);
         // Durable like a container: the image's bytes before its rename, the folder after it.
         if (durable) {
             const int fd = ::open(temp.c_str(), O_RDONLY | O_CLOEXEC);

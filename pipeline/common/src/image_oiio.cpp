@@ -211,6 +211,8 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
                                 ") and none is alpha: supported are gray, gray+alpha, RGB and RGBA");
     }
     image.format_name = input->format_name();
+    const int orientation = spec.get_int_attribute("Orientation", 1);
+    image.orientation = orientation >= 1 && orientation <= 8 ? orientation : 1;
     if (image.format_name == "pnm") {
         const long maxval = pnm_maxval(path);
         if (maxval == 0 || maxval > 65535)
@@ -295,7 +297,7 @@ void check_writable(const std::string& writer, const std::string& shown, int cha
 
 void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-               double float_hi, bool from_float, bool last_is_alpha) {
+               double float_hi, bool from_float, bool last_is_alpha, int orientation) {
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
     const std::string writer = output->format_name();
@@ -321,6 +323,8 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     // differ byte for byte from run to run. The time is SOURCE_DATE_EPOCH's when set (the
     // reproducible-builds convention), else the epoch. (Other writers add none unless given one.)
     if (writer == "tiff" || writer == "openexr") spec.attribute("DateTime", reproducible_date_time());
+    // The input's display orientation (a phone photo's EXIF tag): the pixels are kept as stored.
+    if (orientation >= 2 && orientation <= 8) spec.attribute("Orientation", orientation);
     if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
     bool ok;
     if (is_float_format) {

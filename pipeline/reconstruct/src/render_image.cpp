@@ -42,8 +42,14 @@ StagedFile stage_document_image(const std::string& path, const Document& doc, co
         lo = range.at(0).get<double>();
         hi = range.at(1).get<double>();
     }
+    // The input's display orientation, when META holds a valid one (older containers have none).
+    int orientation = 1;
+    if (input != doc.meta.end() && input->is_object() && input->contains("orientation")) {
+        const auto& o = input->at("orientation");
+        if (o.is_number_integer() && o.get<long long>() >= 1 && o.get<long long>() <= 8) orientation = o.get<int>();
+    }
     return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float,
-                       channels == 2 || channels == 4);
+                       channels == 2 || channels == 4, orientation);
 }
 
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {

@@ -64,6 +64,7 @@ Document build_tree_document(const PlaneImage& image, const TreeParams& params, 
         nlohmann::json(input_name).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)).get<std::string>();
     nlohmann::json input = {{"file", file_name}, {"xxh64", input_hash}, {"format", image.source_format}};
     if (image.from_float) input["float_range"] = {image.float_lo, image.float_hi};
+    if (image.orientation != 1) input["orientation"] = image.orientation;  // written back by image outputs
     doc.meta["input"] = input;
     doc.meta["stages"]["tree"] = tree_params_json(params);
     if (params.layers > 0) doc.meta["stages"]["tree"]["selected_levels"] = selected_levels;

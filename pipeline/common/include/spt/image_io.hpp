@@ -29,6 +29,7 @@ struct PlaneImage {
     double float_lo = 0.0, float_hi = 1.0;           // quantization range of float inputs
     bool from_float = false;
     std::string source_format;            // OIIO format name
+    int orientation = 1;                  // EXIF/TIFF display orientation 1..8 (1 = upright)
 };
 
 struct ImageReadOptions {
@@ -56,7 +57,8 @@ bool plane_is_written(const std::vector<std::string>& names, std::size_t i);
 // exr, ...). bit_depth 8/16 for integer formats; EXR is written as half floats, mapping levels
 // back through [float_lo, float_hi] when from_float, else level / max. last_is_alpha: the last
 // channel is straight alpha (marked as alpha; EXR colour gets premultiplied by it); otherwise
-// the channels are written as they are (--raw-channels). Atomic (temp + rename).
+// the channels are written as they are (--raw-channels). orientation (1..8) is stored where the
+// format has the tag. Atomic (temp + rename).
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                  std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
                  double float_lo = 0.0, double float_hi = 1.0, bool from_float = false, bool last_is_alpha = false);
@@ -64,7 +66,7 @@ void write_image(const std::string& path, std::uint32_t width, std::uint32_t hei
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
                        double float_lo = 0.0, double float_hi = 1.0, bool from_float = false,
-                       bool last_is_alpha = false);
+                       bool last_is_alpha = false, int orientation = 1);
 
 // The colour transforms (exposed for tests): full-range JPEG YCbCr at `max_value` (255 or 65535).
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr);
