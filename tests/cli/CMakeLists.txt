@@ -1,5 +1,5 @@
 # End-to-end tests of the stage executables (Python + scikit-image as the independent side).
-spt_add_python_tests(cli test_cli LosslessRoundTrip BadInput ReconstructOptions StageOptionsAndImages OutputPaths Determinism EncodeBatch LayerSelection FrontCommand CommonCli ImageFormatLimits RealContainersMatchTheSchemas)
+spt_add_python_tests(cli test_cli LosslessRoundTrip BadInput ReconstructOptions StageOptionsAndImages OutputPaths Determinism EncodeBatch LayerSelection FrontCommand CommonCli ImageFormatLimits Orientation RealContainersMatchTheSchemas)
 spt_add_python_tests(cli test_shapes SyntheticShapes DevelopmentImageQuality ColourThroughSplines)
 add_test(NAME cli.InstallPrefix
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DIMAGE=${SPLINETREE_SKIMAGE_DATA}/camera.png
