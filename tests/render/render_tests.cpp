@@ -330,6 +330,29 @@ TEST(RenderChannel, WideImagesAndRegionsEqualTheNaivePainter) {
     }
 }
 
+// A disc of absurd size (damaged control points) whose rows round by whole units: the row range
+// must still hold every row the predicate covers (found by review: a tight [floor, ceil] range
+// lost the row at distance R + 1 from a centre 1e16 away).
+TEST(RenderChannel, AbsurdDiscsCoverTheRowsTheNaivePainterCovers) {
+    Channel ch;
+    ch.name = "gray";
+    ch.has_splines = true;
+    ch.tree.parent = {0, 0};
+    ch.tree.level = {100, 102};
+    test::begin_node(ch.splines);
+    test::begin_node(ch.splines);
+    test::add_spline(ch.splines, 0, {{2.f, -1.00000003e16f, 1.00000003e16f}});
+    build_children(ch.tree);
+    const auto naive = naive_render_channel(ch, 4, 4);
+    EXPECT_EQ(naive[1 * 4 + 0], 102);  // row 1 passes the predicate: (1 - y)^2 rounds to R^2
+    std::vector<RowKernel> kernels = other_row_kernels();
+    kernels.push_back(best_row_kernel());
+    for (RowKernel k : kernels) {
+        UseRowKernel use(k);
+        EXPECT_EQ(render_channel(ch, 4, 4), naive) << "row kernel " << int(k);
+    }
+}
+
 TEST(RenderChannel, EqualsNaivePainter) {
     for (TreeKind kind : {TreeKind::Max, TreeKind::Min}) {
         Channel ch = test::random_channel(11, 400, 96, 80, kind, 0.02);

@@ -338,8 +338,11 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
 
 // [floor(c - R), ceil(c + R)] within [clip_lo, clip_hi]: every row (column) the disc covers,
 // and at most one more on each side. A rounding error in c -/+ R can only move an end past
-// a row at distance R + 1 - 1e-15 or more, which the disc does not cover.
+// a row at distance R + 1 - 1e-15 or more, which the disc does not cover, while c and R are
+// below 2^50; from there (absurd coordinates) (py - c)^2 itself rounds by whole units, so the
+// range is disc_range's, as the naive renderer takes it.
 [[gnu::always_inline]] inline bool tight_range(double c, double R, int clip_lo, int clip_hi, int& lo, int& hi) {
+    if (!(std::abs(c) < 0x1p50 && R < 0x1p50)) return disc_range(c, R, clip_lo, clip_hi, lo, hi);
     const double vl = clampd(std::floor(c - R), clip_lo - 1.0, clip_hi + 1.0);
     const double vh = clampd(std::ceil(c + R), clip_lo - 1.0, clip_hi + 1.0);
     lo = std::max(static_cast<int>(vl), clip_lo);

@@ -250,7 +250,7 @@ struct Coverage {
         const std::size_t cw = static_cast<std::size_t>(c.x1 - c.x0), ch = static_cast<std::size_t>(c.y1 - c.y0);
         words = (cw + 63) / 64;
         col_stride = ch + 8;
-        key_stride = words * 64;
+        key_stride = cw;  // keys are written only for pixels of spans, which lie within the clip
         bits.assign(words * col_stride, 0);
         keys.assign(key_stride * ch, 0);
     }
