@@ -343,6 +343,8 @@ class BadInput(Workdir):
         self.expect("icicle", [spt, "-o", svg, "--select", "3,99"], 64, "fig2.spt", svg)
         self.expect("icicle", [spt, "-o", svg, "--select", "x"], 64, "fig2.spt", svg)
         self.expect("icicle", [spt, "-o", png, "--zoom", "7"], 64, "fig2.spt", png)
+        # A selection outside the zoomed subtree would be red in the image and absent from the plot.
+        self.expect("icicle", [spt, "-o", png, "--zoom", "2", "--select", "1"], 64, "outside the subtree of --zoom 2", png)
         self.expect("icicle", [spt, "-o", png, "--channel", "Cb"], 64, "fig2.spt", png)
         self.expect("icicle", [spt, "-o", png, "--color-by", "skeleton-points"], 65, "fig2.spt", png)
         self.expect("icicle", [spt, "-o", png, "--color-by", "hue"], 64, "color-by", png)

@@ -123,6 +123,16 @@ int main(int argc, char** argv) {
                 } catch (const spt::Error& e) {
                     spt::fail(e.exit_code, spt::shown_path(input) + ": --select: " + e.what());
                 }
+                // The plot shows only the zoomed subtree; a selection outside it would be red in
+                // the image but nowhere in the plot. Parents precede children, so a walk up from
+                // a node inside the subtree meets the zoomed node.
+                for (std::uint32_t n : options.selected) {
+                    std::uint32_t up = n;
+                    while (up > options.zoom && channel.tree.parent[up] < up) up = channel.tree.parent[up];
+                    if (up != options.zoom)
+                        spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --select: node " + std::to_string(n) +
+                                                       " is outside the subtree of --zoom " + std::to_string(options.zoom));
+                }
             }
             spt::IcicleScene scene;
             try {
