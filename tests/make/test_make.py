@@ -41,8 +41,8 @@ def write_images(folder, names=NAMES, size=64):
         io.imsave(os.path.join(folder, n + ".png"), scaled(n, size), check_contrast=False)
 
 
-def make(*args, check=True, cwd=None):
-    r = subprocess.run([MAKE, *map(str, args)], capture_output=True, text=True, cwd=cwd)
+def make(*args, check=True, cwd=None, timeout=None):
+    r = subprocess.run([MAKE, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=timeout)
     if check and r.returncode != 0:
         raise AssertionError(f"splinetree-make {' '.join(map(str, args))} failed ({r.returncode}):\n{r.stderr}")
     return r
@@ -481,6 +481,16 @@ class InputsAndIdentity(Workdir):
         self.assertEqual(sorted(os.listdir(os.fsencode(self.path("out")))), [b".splinetree-cache", b".splinetree-make",
                                                                              b"caf\xe9.spt", b"camera.spt"])
         self.assertIn("nothing to do", make(self.path("img"), "--out", self.path("out"), "--preset", "compact").stderr)
+
+    def test_a_fifo_given_as_an_image_fails_without_waiting(self):
+        # Hashing opened the FIFO for reading, which waits for a writer: the run hung.
+        write_images(self.path("img"), NAMES[:1])
+        os.mkfifo(self.path("img", "pipe.png"))
+        r = make(self.path("img", "camera.png"), self.path("img", "pipe.png"), "--out", self.path("out"),
+                 "--preset", "compact", "-q", check=False, timeout=60)
+        self.assertEqual(r.returncode, 66, r.stderr)
+        self.assertIn("pipe.png: not a regular file", r.stderr)
+        self.assertEqual(outputs(self.path("out")), ["camera.spt"])
 
     def test_stop_after_an_unreadable_input(self):
         write_images(self.path("img"), NAMES[:2])

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include <sys/stat.h>
 #include <xxhash.h>
 
 #include "spt/errors.hpp"
@@ -27,8 +28,15 @@ namespace spt::make {
 std::uint64_t hash_bytes(const void* data, std::size_t size, std::uint64_t seed) { return XXH64(data, size, seed); }
 
 std::uint64_t hash_file(const std::string& path, std::uint64_t* size_out) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: opening a FIFO would otherwise wait for a writer (the run hung); it is refused
+    // like the image reader refuses it. Regular files ignore the flag.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) fail(errno == ENOENT ? kExitNoInput : kExitIo, path + ": cannot open: " + std::strerror(errno));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        ::close(fd);
+        fail(kExitNoInput, path + ": not a regular file (a pipe or a device)");
+    }
     XXH64_state_t* state = XXH64_createState();
     XXH64_reset(state, 0);
     std::vector<char> buffer(1 << 20);
