@@ -118,16 +118,46 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
 // GCC 12's AVX-512 headers trip -Wmaybe-uninitialized on their own _mm512_undefined_pd.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// A disc's constants for chords_avx512 (columns relative to lo).
+struct DiscConsts512 {
+    __m512d x, y, R2, half_eps, hi;
+};
+__attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline DiscConsts512 disc_consts_avx512(
+    double x, double y, double R2, double eps, double lo, double hi) {
+    return {_mm512_set1_pd(x - lo), _mm512_set1_pd(y), _mm512_set1_pd(R2), _mm512_set1_pd(0.5 - eps),
+            _mm512_set1_pd(hi - lo)};
+}
+
+// Eight rows' chords (rows in `row`): h2 = R2 - dy^2 >= 0 marks the rows in the disc, [lc, rc]
+// their clipped spans relative to lo, and `decided` the rows whose chord ends lie farther than
+// eps from an integer (fast_span's test, see merge_rows_avx2), where truncation is exact.
+struct Chords512 {
+    __m512d lc, rc;
+    __mmask8 in_disc, decided;
+};
+__attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline Chords512 chords_avx512(
+    __m512d row, const DiscConsts512& d) {
+    const __m512d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5);
+    const __m512d dy = _mm512_sub_pd(row, d.y);
+    const __m512d h2 = _mm512_sub_pd(d.R2, _mm512_mul_pd(dy, dy));
+    const __m512d h = _mm512_sqrt_pd(_mm512_max_pd(h2, zero));
+    const __m512d tl = _mm512_sub_pd(d.x, h), tr = _mm512_add_pd(d.x, h);
+    const __m512d cl = _mm512_roundscale_pd(tl, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+    const __m512d fr = _mm512_roundscale_pd(tr, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512d off = _mm512_max_pd(_mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(cl, tl), half)),
+                                      _mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(tr, fr), half)));
+    const __mmask8 decided = _mm512_cmp_pd_mask(h, _mm512_set1_pd(0.01), _CMP_GE_OQ) &
+                             _mm512_cmp_pd_mask(off, d.half_eps, _CMP_LT_OQ);
+    return {_mm512_max_pd(cl, zero), _mm512_min_pd(fr, d.hi), _mm512_cmp_pd_mask(h2, zero, _CMP_GE_OQ), decided};
+}
+
 // The same as merge_rows_avx2, eight rows per group with AVX-512 mask registers.
 __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx512(const DiscRows& d, double* cur_l,
                                                                                     double* cur_r, std::int32_t* special,
                                                                                     AsideSpans& aside, bool& any) {
-    const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
-    const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
-    const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
+    const DiscConsts512 disc = disc_consts_avx512(d.x, d.y, d.R2, d.eps, d.lo, d.hi);
     const __m512d vyh = _mm512_set1_pd(d.yh);
-    const __m512d one = _mm512_set1_pd(1.0), eight = _mm512_set1_pd(8.0), zero = _mm512_setzero_pd();
-    const __m512d hmin = _mm512_set1_pd(0.01);
+    const __m512d one = _mm512_set1_pd(1.0), eight = _mm512_set1_pd(8.0);
     int ns = 0;
     __mmask8 ok_any = 0;
     int py = d.yl - ((d.yl - d.by0) & 7);
@@ -139,17 +169,10 @@ __attribute__((target("avx512f,avx512vl,avx512dq,popcnt"))) int merge_rows_avx51
     std::int32_t* aside_r = aside.r.data() + aside.count;
     int na = 0;
     for (; py <= d.yh; py += 8) {
-        const __m512d dy = _mm512_sub_pd(row, vy);
-        const __m512d h2 = _mm512_sub_pd(vR2, _mm512_mul_pd(dy, dy));
-        const __m512d h = _mm512_sqrt_pd(_mm512_max_pd(h2, zero));
-        const __m512d tl = _mm512_sub_pd(vx, h), tr = _mm512_add_pd(vx, h);
-        const __m512d cl = _mm512_roundscale_pd(tl, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
-        const __m512d fr = _mm512_roundscale_pd(tr, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-        const __m512d off = _mm512_max_pd(_mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(cl, tl), half)),
-                                          _mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(tr, fr), half)));
-        const __mmask8 live = _mm512_cmp_pd_mask(row, vyh, _CMP_LE_OQ) & _mm512_cmp_pd_mask(h2, zero, _CMP_GE_OQ);
-        const __mmask8 decided = _mm512_cmp_pd_mask(h, hmin, _CMP_GE_OQ) & _mm512_cmp_pd_mask(off, vhalf_eps, _CMP_LT_OQ);
-        const __m512d lc = _mm512_max_pd(cl, zero), rc = _mm512_min_pd(fr, vhi);
+        const Chords512 c = chords_avx512(row, disc);
+        const __m512d lc = c.lc, rc = c.rc;
+        const __mmask8 live = _mm512_cmp_pd_mask(row, vyh, _CMP_LE_OQ) & c.in_disc;
+        const __mmask8 decided = c.decided;
         const __mmask8 nonempty = _mm512_cmp_pd_mask(lc, rc, _CMP_LE_OQ);
         const std::size_t j = static_cast<std::size_t>(py - d.by0);
         const __m512d l = _mm512_loadu_pd(cur_l + j), r = _mm512_loadu_pd(cur_r + j);
@@ -270,7 +293,7 @@ void paint_disc_by_rows(const DiscSpan& d, const CoverageView& cov, std::uint32_
         if (l[k] <= r[k]) paint_row(cov, static_cast<std::size_t>(d.yl - cov.y0) + k, l[k], r[k], key);
 }
 
-// Eight rows per step, fused: fast_span's chords as in disc_spans_avx512, then per 64-pixel
+// Eight rows per step, fused: chords_avx512, then per 64-pixel
 // column word the eight rows' coverage words (contiguous in the column-major bitmap) tested
 // against the rows' span bits in one register. Rows with fresh pixels are rare (2% on the
 // camera), so they take a scalar loop.
@@ -278,10 +301,8 @@ void paint_disc_by_rows(const DiscSpan& d, const CoverageView& cov, std::uint32_
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void paint_disc_avx512(
     const DiscSpan& d, const CoverageView& cov, std::uint32_t key) {
-    const __m512d vx = _mm512_set1_pd(d.x - d.lo), vy = _mm512_set1_pd(d.y), vR2 = _mm512_set1_pd(d.R2);
-    const __m512d vhalf_eps = _mm512_set1_pd(0.5 - d.eps), half = _mm512_set1_pd(0.5);
-    const __m512d vhi = _mm512_set1_pd(d.hi - d.lo);
-    const __m512d eight = _mm512_set1_pd(8.0), zero = _mm512_setzero_pd(), hmin = _mm512_set1_pd(0.01);
+    const DiscConsts512 disc = disc_consts_avx512(d.x, d.y, d.R2, d.eps, d.lo, d.hi);
+    const __m512d eight = _mm512_set1_pd(8.0);
     const __m512i none_l = _mm512_set1_epi64(1 << 28), none_r = _mm512_set1_epi64(-(1 << 28));
     const __m512i ones = _mm512_set1_epi64(-1), zero_i = _mm512_setzero_si512();
     const __m512i c63 = _mm512_set1_epi64(63);
@@ -289,18 +310,10 @@ __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void 
     const std::size_t j_first = static_cast<std::size_t>(d.yl - cov.y0);
     const int last = d.yh - d.yl;
     for (int k = 0; k <= last; k += 8) {
-        const __m512d dy = _mm512_sub_pd(row, vy);
-        const __m512d h2 = _mm512_sub_pd(vR2, _mm512_mul_pd(dy, dy));
-        const __m512d h = _mm512_sqrt_pd(_mm512_max_pd(h2, zero));
-        const __m512d tl = _mm512_sub_pd(vx, h), tr = _mm512_add_pd(vx, h);
-        const __m512d cl = _mm512_roundscale_pd(tl, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
-        const __m512d fr = _mm512_roundscale_pd(tr, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-        const __m512d off = _mm512_max_pd(_mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(cl, tl), half)),
-                                          _mm512_abs_pd(_mm512_sub_pd(_mm512_sub_pd(tr, fr), half)));
-        const __mmask8 in_disc = static_cast<__mmask8>(
-            _mm512_cmp_pd_mask(h2, zero, _CMP_GE_OQ) & (last - k >= 7 ? 0xFF : (2u << (last - k)) - 1));
-        const __mmask8 decided = _mm512_cmp_pd_mask(h, hmin, _CMP_GE_OQ) & _mm512_cmp_pd_mask(off, vhalf_eps, _CMP_LT_OQ);
-        const __m512d lc = _mm512_max_pd(cl, zero), rc = _mm512_min_pd(fr, vhi);
+        const Chords512 c = chords_avx512(row, disc);
+        const __mmask8 in_disc = static_cast<__mmask8>(c.in_disc & (last - k >= 7 ? 0xFF : (2u << (last - k)) - 1));
+        const __mmask8 decided = c.decided;
+        const __m512d lc = c.lc, rc = c.rc;
         const __mmask8 filled = static_cast<__mmask8>(in_disc & decided & _mm512_cmp_pd_mask(lc, rc, _CMP_LE_OQ));
         row = _mm512_add_pd(row, eight);
         const std::size_t j = j_first + static_cast<std::size_t>(k);
