@@ -37,6 +37,35 @@ struct PackLanes {
 };
 constexpr PackLanes kPackLanes;
 
+// A disc's constants for chords_avx2 (columns relative to lo).
+struct DiscConsts256 {
+    __m256d x, y, R2, half_eps, hi;
+};
+__attribute__((target("avx2"), always_inline)) inline DiscConsts256 disc_consts_avx2(double x, double y, double R2,
+                                                                                     double eps, double lo, double hi) {
+    return {_mm256_set1_pd(x - lo), _mm256_set1_pd(y), _mm256_set1_pd(R2), _mm256_set1_pd(0.5 - eps),
+            _mm256_set1_pd(hi - lo)};
+}
+
+// Four rows' chords: in_disc (all-ones lanes) where h2 = R2 - dy^2 >= 0, [lc, rc] the clipped
+// spans relative to lo, `decided` where truncation is exact (see merge_rows_avx2).
+struct Chords256 {
+    __m256d lc, rc, in_disc, decided;
+};
+__attribute__((target("avx2"), always_inline)) inline Chords256 chords_avx2(__m256d row, const DiscConsts256& d) {
+    const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5), sign = _mm256_set1_pd(-0.0);
+    const __m256d dy = _mm256_sub_pd(row, d.y);
+    const __m256d h2 = _mm256_sub_pd(d.R2, _mm256_mul_pd(dy, dy));
+    const __m256d h = _mm256_sqrt_pd(_mm256_max_pd(h2, zero));
+    const __m256d tl = _mm256_sub_pd(d.x, h), tr = _mm256_add_pd(d.x, h);
+    const __m256d cl = _mm256_ceil_pd(tl), fr = _mm256_floor_pd(tr);
+    const __m256d off = _mm256_max_pd(_mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(cl, tl), half)),
+                                      _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(tr, fr), half)));
+    const __m256d decided = _mm256_and_pd(_mm256_cmp_pd(h, _mm256_set1_pd(0.01), _CMP_GE_OQ),
+                                          _mm256_cmp_pd(off, d.half_eps, _CMP_LT_OQ));
+    return {_mm256_max_pd(cl, zero), _mm256_min_pd(fr, d.hi), _mm256_cmp_pd(h2, zero, _CMP_GE_OQ), decided};
+}
+
 // Per row the quantities of the scalar path: dy = (py - y), h2 = R2 - dy^2 (no row when
 // negative), h = sqrt(h2), and fast_span's decision: the chord ends x - h and x + h (here
 // relative to bx0, which is exact: bx0 is an integer near x) must lie farther than eps from
@@ -48,13 +77,9 @@ constexpr PackLanes kPackLanes;
 // empties are done; the undecided ones go back to the caller.
 __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, double* cur_l, double* cur_r,
                                                     std::int32_t* special, AsideSpans& aside, bool& any) {
-    const __m256d vx = _mm256_set1_pd(d.x - d.lo), vy = _mm256_set1_pd(d.y), vR2 = _mm256_set1_pd(d.R2);
-    const __m256d vhalf_eps = _mm256_set1_pd(0.5 - d.eps), half = _mm256_set1_pd(0.5);
-    const __m256d sign = _mm256_set1_pd(-0.0);
-    const __m256d vhi = _mm256_set1_pd(d.hi - d.lo);  // clip columns relative to bx0: [0, hi - lo]
+    const DiscConsts256 disc = disc_consts_avx2(d.x, d.y, d.R2, d.eps, d.lo, d.hi);  // columns relative to bx0
     const __m256d vyh = _mm256_set1_pd(d.yh);
     const __m256d one = _mm256_set1_pd(1.0), four = _mm256_set1_pd(4.0), zero = _mm256_setzero_pd();
-    const __m256d hmin = _mm256_set1_pd(0.01);
     int ns = 0;
     __m256d ok_any = zero;
     // Groups of four rows aligned to the bbox (j % 4 == 0): every load of a group's spans then
@@ -70,16 +95,9 @@ __attribute__((target("avx2,popcnt"))) int merge_rows_avx2(const DiscRows& d, do
     std::int32_t* aside_r = aside.r.data() + aside.count;
     int na = 0;
     for (; py <= d.yh; py += 4) {
-        const __m256d dy = _mm256_sub_pd(row, vy);
-        const __m256d h2 = _mm256_sub_pd(vR2, _mm256_mul_pd(dy, dy));
-        const __m256d h = _mm256_sqrt_pd(_mm256_max_pd(h2, zero));
-        const __m256d tl = _mm256_sub_pd(vx, h), tr = _mm256_add_pd(vx, h);
-        const __m256d cl = _mm256_ceil_pd(tl), fr = _mm256_floor_pd(tr);
-        const __m256d off = _mm256_max_pd(_mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(cl, tl), half)),
-                                          _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(tr, fr), half)));
-        const __m256d live = _mm256_and_pd(_mm256_cmp_pd(row, vyh, _CMP_LE_OQ), _mm256_cmp_pd(h2, zero, _CMP_GE_OQ));
-        const __m256d decided = _mm256_and_pd(_mm256_cmp_pd(h, hmin, _CMP_GE_OQ), _mm256_cmp_pd(off, vhalf_eps, _CMP_LT_OQ));
-        const __m256d lc = _mm256_max_pd(cl, zero), rc = _mm256_min_pd(fr, vhi);
+        const Chords256 c = chords_avx2(row, disc);
+        const __m256d live = _mm256_and_pd(_mm256_cmp_pd(row, vyh, _CMP_LE_OQ), c.in_disc);
+        const __m256d decided = c.decided, lc = c.lc, rc = c.rc;
         const __m256d nonempty = _mm256_cmp_pd(lc, rc, _CMP_LE_OQ);
         const std::size_t j = static_cast<std::size_t>(py - d.by0);
         const __m256d l = _mm256_loadu_pd(cur_l + j), r = _mm256_loadu_pd(cur_r + j);
@@ -228,23 +246,13 @@ void disc_spans_scalar(const DiscSpan& d, std::int32_t* l, std::int32_t* r) {
 }
 
 __attribute__((target("avx2"))) void disc_spans_avx2(const DiscSpan& d, std::int32_t* l, std::int32_t* r) {
-    const __m256d vx = _mm256_set1_pd(d.x - d.lo), vy = _mm256_set1_pd(d.y), vR2 = _mm256_set1_pd(d.R2);
-    const __m256d vhalf_eps = _mm256_set1_pd(0.5 - d.eps), half = _mm256_set1_pd(0.5);
-    const __m256d sign = _mm256_set1_pd(-0.0), vhi = _mm256_set1_pd(d.hi - d.lo);
-    const __m256d four = _mm256_set1_pd(4.0), zero = _mm256_setzero_pd(), hmin = _mm256_set1_pd(0.01);
+    const DiscConsts256 disc = disc_consts_avx2(d.x, d.y, d.R2, d.eps, d.lo, d.hi);
+    const __m256d four = _mm256_set1_pd(4.0);
     const __m128i one_i = _mm_set1_epi32(1), zero_i = _mm_setzero_si128();
     __m256d row = _mm256_add_pd(_mm256_set1_pd(static_cast<double>(d.yl)), _mm256_set_pd(3.0, 2.0, 1.0, 0.0));
     for (int k = 0; d.yl + k <= d.yh; k += 4) {
-        const __m256d dy = _mm256_sub_pd(row, vy);
-        const __m256d h2 = _mm256_sub_pd(vR2, _mm256_mul_pd(dy, dy));
-        const __m256d h = _mm256_sqrt_pd(_mm256_max_pd(h2, zero));
-        const __m256d tl = _mm256_sub_pd(vx, h), tr = _mm256_add_pd(vx, h);
-        const __m256d cl = _mm256_ceil_pd(tl), fr = _mm256_floor_pd(tr);
-        const __m256d off = _mm256_max_pd(_mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(cl, tl), half)),
-                                          _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_sub_pd(tr, fr), half)));
-        const __m256d live = _mm256_cmp_pd(h2, zero, _CMP_GE_OQ);
-        const __m256d decided = _mm256_and_pd(_mm256_cmp_pd(h, hmin, _CMP_GE_OQ), _mm256_cmp_pd(off, vhalf_eps, _CMP_LT_OQ));
-        const __m256d lc = _mm256_max_pd(cl, zero), rc = _mm256_min_pd(fr, vhi);
+        const Chords256 c = chords_avx2(row, disc);
+        const __m256d live = c.in_disc, decided = c.decided, lc = c.lc, rc = c.rc;
         const __m256d filled = _mm256_and_pd(live, decided);
         const __m128i keep = _mm256_cvtpd_epi32(filled);  // all-ones lanes where filled (-NaN -> INT_MIN)
         const __m128i fill_mask = _mm_cmpeq_epi32(_mm_srai_epi32(keep, 31), _mm_set1_epi32(-1));
