@@ -162,10 +162,12 @@ class BadInput(Workdir):
     def test_netpbm_maxval_out_of_range_is_refused(self):
         # OpenImageIO scales by maxval unchecked: maxval 0 read every sample as white.
         for name, header in (("zero.pgm", b"P5\n# comment\n4 4\n0\n"), ("ascii.pgm", b"P2 2 2 0\n"),
-                             ("wide.ppm", b"P6\n2 2\n70000\n")):
+                             ("wide.ppm", b"P6\n2 2\n70000\n"), ("plus.pgm", b"P5\n4 4\n+0\n"),
+                             ("minus.pgm", b"P5\n4 4\n-5\n"), ("signed.ppm", b"P6\n2 2\n+70000\n"),
+                             ("long.pgm", b"P5\n#" + b"x" * 1100 + b"\n4 4\n0\n")):
             with open(self.path(name), "wb") as f:
                 f.write(header + bytes(range(5, 53)))
-            self.expect_failure(["tree", self.path(name)], 65, name + ": Netpbm maxval")
+            self.expect_failure(["tree", self.path(name)], 65, name + ": Netpbm")
         with open(self.path("fine.pgm"), "wb") as f:
             f.write(b"P5\n4 4\n# after the size\n1\n" + bytes([0, 1] * 8))
         st("tree", self.path("fine.pgm"), "-o", self.path("fine.spt"), "-q")
@@ -535,8 +537,9 @@ class Orientation(Workdir):
         st("encode", self.path("phone.jpg"), "-o", self.path("p.spt"), "-q")
         meta = json.loads(st("inspect", self.path("p.spt"), "--json").stdout)["meta"]
         self.assertEqual(meta["input"]["orientation"], 6)
-        for out in ("r.tif", "r.jpg"):
-            st("reconstruct", self.path("p.spt"), "-o", self.path(out))
+        for out, extra in (("r.tif", []), ("r.jpg", []), ("h.tif", ["--highlight", "1"]), ("m.tif", ["--mask", "1"]),
+                           ("raw.tif", ["--raw-channels"])):
+            st("reconstruct", self.path("p.spt"), "-o", self.path(out), *extra)
             with Image.open(self.path(out)) as im:
                 self.assertEqual(im.getexif().get(0x0112), 6, out)
                 self.assertEqual(im.size, (64, 48))  # pixels as stored
@@ -655,6 +658,15 @@ class EncodeBatch(Workdir):
         with open(self.path(name), "w") as f:
             f.write("\n".join(rows) + "\n")
         return self.path(name)
+
+    def test_a_failure_names_the_image_even_when_the_output_starts_with_its_name(self):
+        # The message is about "IMG x/o.spt", which starts with the image's path and a space: the
+        # image was taken as named already and left out.
+        img = self.images()[0]
+        r = st("encode", "--batch", self.write_list([f"{img}\t{img} x/o.spt"]), check=False)
+        self.assertEqual(r.returncode, 73, r.stderr)
+        line = [l for l in r.stderr.decode().splitlines() if "jobs.txt:1:" in l][0]
+        self.assertIn(f"jobs.txt:1: {img}: {img} x/o.spt", line)
 
     def test_every_job_writes_the_single_run_bytes(self):
         imgs = self.images()

@@ -211,9 +211,9 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
 
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                  std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                 double float_hi, bool from_float, bool last_is_alpha) {
+                 double float_hi, bool from_float, bool last_is_alpha, int orientation) {
     commit_staged(stage_image(path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
-                              last_is_alpha));
+                              last_is_alpha, orientation));
 }
 
 std::string file_content_hash(const std::string& path) {

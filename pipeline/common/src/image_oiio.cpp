@@ -120,17 +120,19 @@ void unpremultiply(std::vector<T>& values, int channels, int alpha) {
     }
 }
 
-// The maxval of a P2, P3, P5 or P6 Netpbm header (-1 for other files, or a header cut short):
-// OpenImageIO scales samples by it without checking it, so maxval 0 turned any file white.
+// The maxval of a P2, P3, P5 or P6 Netpbm header, capped at 2^20; -1 for other files; 0 (refused
+// like maxval 0) for a header this cannot read: a signed number, or no maxval in the first 64 KB.
+// OpenImageIO scales samples by maxval without checking it, so maxval 0 turned any file white.
 long pnm_maxval(const std::string& path) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return -1;
-    char head[1024];
-    const ssize_t got = ::read(fd, head, sizeof head);
+    std::vector<char> head(std::size_t(1) << 16);
+    std::size_t got = 0;
+    for (ssize_t n; got < head.size() && (n = ::read(fd, head.data() + got, head.size() - got)) > 0;) got += std::size_t(n);
     ::close(fd);
     if (got < 2 || head[0] != 'P' || std::string_view("2356").find(head[1]) == std::string_view::npos) return -1;
     long fields[3];
-    ssize_t at = 2;
+    std::size_t at = 2;
     for (long& field : fields) {
         for (;;) {  // white space and comments up to the next number
             while (at < got && std::isspace(static_cast<unsigned char>(head[at]))) ++at;
@@ -140,10 +142,10 @@ long pnm_maxval(const std::string& path) {
             }
             break;
         }
-        if (at >= got || !std::isdigit(static_cast<unsigned char>(head[at]))) return -1;
+        if (at >= got || !std::isdigit(static_cast<unsigned char>(head[at]))) return 0;
         field = 0;
         for (; at < got && std::isdigit(static_cast<unsigned char>(head[at])); ++at)
-            field = std::min(field * 10 + (head[at] - '0'), 1L << 40);
+            field = std::min(field * 10 + (head[at] - '0'), 1L << 20);
     }
     return fields[2];
 }
@@ -215,8 +217,8 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     image.orientation = orientation >= 1 && orientation <= 8 ? orientation : 1;
     if (image.format_name == "pnm") {
         const long maxval = pnm_maxval(path);
-        if (maxval == 0 || maxval > 65535)
-            fail(kExitData, path + ": Netpbm maxval " + std::to_string(maxval) + " (must be 1 to 65535)");
+        if (maxval == 0) fail(kExitData, path + ": Netpbm header without a maxval of 1 to 65535 (0, signed or unreadable)");
+        if (maxval > 65535) fail(kExitData, path + ": Netpbm maxval past 65535");
     }
     // Straight colour is what the tree sees and the writers store. OpenEXR stores associated
     // alpha by definition, a TIFF does unless marked unassociated (its reader marks the spec when

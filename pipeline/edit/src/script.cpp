@@ -431,7 +431,7 @@ Script parse_script(const std::string& text, const std::string& file) {
 Script read_script(const std::string& path) {
     // The container reader's file rules: '-' is stdin, a folder or a missing file is 66.
     const std::vector<std::uint8_t> bytes = read_file_bytes(path);
-    return parse_script(std::string(bytes.begin(), bytes.end()), path);
+    return parse_script(std::string(bytes.begin(), bytes.end()), shown_path(path));
 }
 
 }  // namespace spt::edit

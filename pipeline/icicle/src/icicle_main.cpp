@@ -19,7 +19,7 @@ std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel
                                     const std::vector<std::uint32_t>& selected, int threads, const std::string& file) {
     const int w = int(doc.width), h = int(doc.height);
     if (w == 0 || h == 0)
-        spt::fail(spt::kExitData, file + ": the container's image is " + std::to_string(w) + "x" + std::to_string(h) +
+        spt::fail(spt::kExitData, spt::shown_path(file) + ": the container's image is " + std::to_string(w) + "x" + std::to_string(h) +
                                       " pixels: --with-image has nothing to show");
     bool splines = true, maps = true;
     for (const auto& c : doc.channels) {
@@ -27,7 +27,7 @@ std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel
         maps = maps && c.pixel_node.size() == std::size_t(w) * h;
     }
     if (!splines && !maps)
-        spt::fail(spt::kExitData, file + ": --with-image needs splines or a lossless pixel map in every channel");
+        spt::fail(spt::kExitData, spt::shown_path(file) + ": --with-image needs splines or a lossless pixel map in every channel");
     spt::PlaneImage planes;
     planes.width = doc.width;
     planes.height = doc.height;
@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
                 spt::write_image(output, std::uint32_t(W), std::uint32_t(H), 3, 8, widen(panel));
             }
             if (!common.quiet)
-                std::cerr << "splinetree-icicle: " << input << ": channel " << channel.name << ", "
+                std::cerr << "splinetree-icicle: " << spt::shown_path(input) << ": channel " << channel.name << ", "
                           << channel.tree.size() << " nodes, " << scene.items.size() << " drawn -> " << output << "\n";
         });
 }

@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
                     std::cout << spt::json_line(out) << "\n";
                 } else {
                     if (!common.quiet)
-                        std::cout << input << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
+                        std::cout << spt::shown_path(input) << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
                                   << (c.kind == spt::TreeKind::Max ? "max" : "min") << "-tree), from the " << src << "\n";
                     std::cout << "node\tlevel\tarea" << (removed ? "\tremoved" : "") << "\n";
                     for (auto v : chain) {

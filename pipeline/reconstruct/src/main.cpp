@@ -111,10 +111,11 @@ int main(int argc, char** argv) {
             const double render_ms = ms_since(start);
 
             start = Clock::now();
+            const int orientation = spt::document_orientation(doc);  // every output displays like the input
             if (mask_node >= 0) {
                 std::vector<std::uint16_t> samples(mask.begin(), mask.end());
                 for (auto& s : samples) s = s ? 255 : 0;
-                spt::write_image(output, doc.width, doc.height, 1, 8, samples);
+                spt::write_image(output, doc.width, doc.height, 1, 8, samples, 0.0, 1.0, false, false, orientation);
             } else if (!highlight.empty() || !overlay.empty()) {
                 int channels = 0;
                 const auto samples = spt::planes_to_interleaved(planes, &channels);
@@ -138,13 +139,15 @@ int main(int argc, char** argv) {
                     if (overlay == "splines") spt::overlay_splines(selected.splines, all, w, h, rgb.data());
                     else spt::overlay_control_points(selected.splines, all, w, h, rgb.data());
                 }
-                spt::write_image(output, doc.width, doc.height, 3, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()));
+                spt::write_image(output, doc.width, doc.height, 3, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()), 0.0,
+                                 1.0, false, false, orientation);
             } else if (raw_channels) {
                 const int channels = int(planes.planes.size());
                 std::vector<std::uint16_t> samples(std::size_t(w) * h * channels);
                 for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
                     for (int c = 0; c < channels; ++c) samples[p * channels + c] = planes.planes[c][p];
-                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples);
+                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples, 0.0, 1.0, false, false,
+                                 orientation);
             } else {
                 spt::write_document_image(output, doc, planes);
             }

@@ -30,6 +30,15 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     return planes;
 }
 
+int document_orientation(const Document& doc) {
+    // Older containers have none; any value but an integer 2..8 is ignored.
+    const auto input = doc.meta.find("input");
+    if (input == doc.meta.end() || !input->is_object() || !input->contains("orientation")) return 1;
+    const auto& o = input->at("orientation");
+    if (!o.is_number_integer() || o.get<long long>() < 1 || o.get<long long>() > 8) return 1;
+    return o.get<int>();
+}
+
 StagedFile stage_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
     int channels = 0;
     const auto samples = planes_to_interleaved(planes, &channels);
@@ -42,14 +51,8 @@ StagedFile stage_document_image(const std::string& path, const Document& doc, co
         lo = range.at(0).get<double>();
         hi = range.at(1).get<double>();
     }
-    // The input's display orientation, when META holds a valid one (older containers have none).
-    int orientation = 1;
-    if (input != doc.meta.end() && input->is_object() && input->contains("orientation")) {
-        const auto& o = input->at("orientation");
-        if (o.is_number_integer() && o.get<long long>() >= 1 && o.get<long long>() <= 8) orientation = o.get<int>();
-    }
     return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float,
-                       channels == 2 || channels == 4, orientation);
+                       channels == 2 || channels == 4, document_orientation(doc));
 }
 
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {

@@ -61,7 +61,8 @@ bool plane_is_written(const std::vector<std::string>& names, std::size_t i);
 // format has the tag. Atomic (temp + rename).
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                  std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
-                 double float_lo = 0.0, double float_hi = 1.0, bool from_float = false, bool last_is_alpha = false);
+                 double float_lo = 0.0, double float_hi = 1.0, bool from_float = false, bool last_is_alpha = false,
+                 int orientation = 1);
 // The same, left under a temporary name beside `path` (errors name `path`) for commit_staged.
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,

@@ -52,7 +52,7 @@ inline std::vector<ListLine> split_job_list(std::string_view text) {
 // path they are about ("INPUT: ..." or "INPUT edited by ..."); the input is then named once.
 inline std::string job_failure_line(const std::string& tool, const std::string& list, std::size_t line,
                                     const std::string& input, const std::string& message) {
-    const bool names_input = message.starts_with(input + ": ") || message.starts_with(input + " ");
+    const bool names_input = message.starts_with(input + ": ") || message.starts_with(input + " edited by ");
     return tool + ": " + list + ":" + std::to_string(line) + ": " + (names_input ? "" : input + ": ") + message + "\n";
 }
 

@@ -19,6 +19,9 @@ void require_pixels(const Document& doc);
 
 PlaneImage render_document(const Document& doc, const RenderOptions& options = {});
 
+// The input's display orientation recorded in META (input.orientation, 2..8), else 1.
+int document_orientation(const Document& doc);
+
 // Writes planes of `doc` as an image: gray / RGB(A) at the document's bit depth, EXR back
 // through the float range recorded in META. Atomic.
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes);
