@@ -16,7 +16,8 @@ option(SPLINETREE_BENCH "Build the benchmarks in tools/bench" ON)
 add_compile_options(-Wall -Wextra -Werror)
 if(SPLINETREE_SANITIZE)
   # -O1 (after the build type's -O3) compiles in half the time and is the level the sanitizers'
-  # documentation suggests; asserts stay on (-UNDEBUG).
+  # documentation suggests; asserts stay on (-UNDEBUG). spt_render keeps its own -O3 (its
+  # kernels are the ones worth checking at the optimization they ship with).
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -UNDEBUG)
   add_link_options(-fsanitize=address,undefined)
 endif()
