@@ -267,7 +267,6 @@ __attribute__((target("avx2"))) void disc_spans_avx2(const DiscSpan& d, std::int
     }
 }
 
-
 void give(std::uint32_t* keys, std::uint64_t fresh, std::uint32_t key) {
     for (; fresh != 0; fresh &= fresh - 1) keys[__builtin_ctzll(fresh)] = key;
 }
@@ -301,10 +300,9 @@ void paint_disc_by_rows(const DiscSpan& d, const CoverageView& cov, std::uint32_
         if (l[k] <= r[k]) paint_row(cov, static_cast<std::size_t>(d.yl - cov.y0) + k, l[k], r[k], key);
 }
 
-// Eight rows per step, fused: chords_avx512, then per 64-pixel
-// column word the eight rows' coverage words (contiguous in the column-major bitmap) tested
-// against the rows' span bits in one register. Rows with fresh pixels are rare (2% on the
-// camera), so they take a scalar loop.
+// Eight rows per step, fused: chords_avx512, then per 64-pixel column word the eight rows'
+// coverage words (contiguous in the column-major bitmap) tested against the rows' span bits in
+// one register. Rows with fresh pixels are rare (2% on the camera), so they take a scalar loop.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 __attribute__((target("avx512f,avx512vl,avx512dq"), always_inline)) inline void paint_disc_avx512(

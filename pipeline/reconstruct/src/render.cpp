@@ -242,13 +242,13 @@ namespace {
 // What one worker has painted of the clip so far (see detail::CoverageView).
 struct Coverage {
     PixelRect clip;
-    std::size_t words = 0, col_stride = 0, key_stride = 0;
+    std::size_t col_stride = 0, key_stride = 0;
     std::vector<std::uint64_t> bits;
     std::vector<std::uint32_t> keys;
     void reset(const PixelRect& c) {
         clip = c;
         const std::size_t cw = static_cast<std::size_t>(c.x1 - c.x0), ch = static_cast<std::size_t>(c.y1 - c.y0);
-        words = (cw + 63) / 64;
+        const std::size_t words = (cw + 63) / 64;
         col_stride = ch + 8;
         key_stride = cw;  // keys are written only for pixels of spans, which lie within the clip
         bits.assign(words * col_stride, 0);
@@ -275,7 +275,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { workers[t].cov.reset(clip); });
     // Descending keys: each worker claims nodes in list order, so its own nodes come to it
     // front to back too, and the highest key over a pixel wins in the merge below.
-    std::vector<std::uint32_t> order(nodes.rbegin(), nodes.rend());
+    std::vector<std::uint32_t> order(nodes);
     std::sort(order.begin(), order.end(),
               [](std::uint32_t a, std::uint32_t b) { return paint_key(a) > paint_key(b); });
     parallel_for(
