@@ -9,6 +9,7 @@ target_compile_definitions(spt_common_headers INTERFACE SPLINETREE_VERSION="${PR
 # OpenImageIO itself lives in a module loaded on the first image read or write
 # (src/image_backend.hpp says why), in lib/splinetree beside bin in the build tree and the install.
 add_library(spt_image_oiio MODULE src/image_oiio.cpp)
+target_include_directories(spt_image_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_image_oiio PRIVATE spt_document OpenImageIO::OpenImageIO)
 set_target_properties(spt_image_oiio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/splinetree)
 install(TARGETS spt_image_oiio LIBRARY DESTINATION lib/splinetree)  # where the tools look: bin/../lib/splinetree

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "spt/image_write_options.hpp"
+
 namespace spt {
 
 // Decoded samples as the file holds them: interleaved, 8- or 16-bit (float files already
@@ -24,7 +26,7 @@ struct RawImage {
     std::vector<std::uint16_t> samples;
 };
 
-inline constexpr int kImageBackendAbi = 3;
+inline constexpr int kImageBackendAbi = 4;
 
 // Both functions throw spt::Error with the messages and exit codes of image_io.hpp.
 struct ImageBackend {
@@ -32,13 +34,11 @@ struct ImageBackend {
     // Refuses what read_image refuses (geometry, more than max_pixels before any large
     // allocation, channel count, CMYK), then decodes.
     void (*read)(const std::string& path, std::uint64_t max_pixels, RawImage& out);
-    // Writes `samples` to `file` (the writer chosen by its extension; EXR gets half floats mapped
-    // back through float_lo/hi when from_float); `shown` is the path named in errors. With
-    // last_is_alpha the last channel is straight alpha (premultiplied into EXR colour). An
-    // orientation other than 1 is stored for viewers (formats with an orientation tag).
+    // Writes `samples` to `file` (the writer chosen by its extension) as `how` says; `shown` is
+    // the path named in errors.
     void (*write)(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
-                  int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                  double float_hi, bool from_float, bool last_is_alpha, int orientation);
+                  int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
+                  const ImageWriteOptions& how);
 };
 
 }  // namespace spt

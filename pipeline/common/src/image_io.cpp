@@ -173,8 +173,8 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
 }
 
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
-                       std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                       double float_hi, bool from_float, bool last_is_alpha, int orientation) {
+                       std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
+                       const ImageWriteOptions& how) {
     if (path == "-") fail(kExitUsage, "image output needs a file path, not '-'");
     namespace fs = std::filesystem;
     const OutputPlace place = output_place(path);
@@ -192,8 +192,7 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
         fail(kExitCantCreate, path + ": cannot create: folder " + place.temp_folder.string() + " does not exist");
     const bool durable = durable_writes() && !place.through;
     try {
-        backend().write(temp.string(), path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
-                        last_is_alpha, orientation);
+        backend().write(temp.string(), path, width, height, channels, bit_depth, samples, how);
         // Durable like a container: the image's bytes before its rename, the folder after it.
         if (durable) {
             const int fd = ::open(temp.c_str(), O_RDONLY | O_CLOEXEC);
@@ -210,10 +209,8 @@ StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32
 }
 
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
-                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-                 double float_hi, bool from_float, bool last_is_alpha, int orientation) {
-    commit_staged(stage_image(path, width, height, channels, bit_depth, samples, float_lo, float_hi, from_float,
-                              last_is_alpha, orientation));
+                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, const ImageWriteOptions& how) {
+    commit_staged(stage_image(path, width, height, channels, bit_depth, samples, how));
 }
 
 std::string file_content_hash(const std::string& path) {

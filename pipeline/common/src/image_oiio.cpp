@@ -298,8 +298,11 @@ void check_writable(const std::string& writer, const std::string& shown, int cha
 }
 
 void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
-               int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, double float_lo,
-               double float_hi, bool from_float, bool last_is_alpha, int orientation) {
+               int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
+               const ImageWriteOptions& how) {
+    const double float_lo = how.float_lo, float_hi = how.float_hi;
+    const bool from_float = how.from_float, last_is_alpha = how.last_is_alpha;
+    const int orientation = how.orientation;
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
     const std::string writer = output->format_name();

@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             spt::refuse_output_over_input(input, output);
+            const std::string shown = spt::shown_path(input);
             const spt::Document doc = spt::read_container(input);
             const spt::Channel& channel = spt::pick_channel(doc, channel_name, input);
             spt::IcicleOptions options;
@@ -112,16 +113,16 @@ int main(int argc, char** argv) {
             options.color_by = spt::parse_color_by(color_by);
             options.min_item_px = merge_below;
             options.bit_depth = doc.bit_depth;
-            if (channel.tree.size() == 0) spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + channel.name + " has no nodes");
+            if (channel.tree.size() == 0) spt::fail(spt::kExitData, shown + ": channel " + channel.name + " has no nodes");
             if (std::size_t(zoom) >= channel.tree.size())
-                spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
+                spt::fail(spt::kExitUsage, shown + ": --zoom " + std::to_string(zoom) + " is not a node (0.." +
                                                std::to_string(channel.tree.size() - 1) + ")");
             options.zoom = std::uint32_t(zoom);
             if (!select.empty()) {
                 try {
                     options.selected = spt::parse_node_list(select, channel.tree.size());
                 } catch (const spt::Error& e) {
-                    spt::fail(e.exit_code, spt::shown_path(input) + ": --select: " + e.what());
+                    spt::fail(e.exit_code, shown + ": --select: " + e.what());
                 }
                 // The plot shows only the zoomed subtree; a selection outside it would be red in
                 // the image but nowhere in the plot. Parents precede children, so a walk up from
@@ -130,7 +131,7 @@ int main(int argc, char** argv) {
                     std::uint32_t up = n;
                     while (up > options.zoom && channel.tree.parent[up] < up) up = channel.tree.parent[up];
                     if (up != options.zoom)
-                        spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --select: node " + std::to_string(n) +
+                        spt::fail(spt::kExitUsage, shown + ": --select: node " + std::to_string(n) +
                                                        " is outside the subtree of --zoom " + std::to_string(options.zoom));
                 }
             }
@@ -138,7 +139,7 @@ int main(int argc, char** argv) {
             try {
                 scene = spt::build_icicle_scene(channel, options);
             } catch (const spt::Error& e) {
-                spt::fail(e.exit_code, spt::shown_path(input) + ": " + e.what());
+                spt::fail(e.exit_code, shown + ": " + e.what());
             }
             std::vector<std::uint8_t> image;
             const int iw = int(doc.width), ih = int(doc.height);
@@ -146,7 +147,7 @@ int main(int argc, char** argv) {
             // plot's width times its height.
             constexpr int kMaxImageSide = 65535;
             if (with_image && (ih > kMaxImageSide || iw > kMaxImageSide))
-                spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --with-image shows images up to " + std::to_string(kMaxImageSide) +
+                spt::fail(spt::kExitUsage, shown + ": --with-image shows images up to " + std::to_string(kMaxImageSide) +
                                                " pixels a side; this one is " + std::to_string(iw) + "x" + std::to_string(ih));
             if (with_image) image = image_rgb(doc, channel, options.selected, common.threads, input);
             // Small images are shown enlarged (nearest neighbour, an integer factor) up to the panel's height.
@@ -198,7 +199,7 @@ int main(int argc, char** argv) {
                 spt::write_image(output, std::uint32_t(W), std::uint32_t(H), 3, 8, widen(panel));
             }
             if (!common.quiet)
-                std::cerr << "splinetree-icicle: " << spt::shown_path(input) << ": channel " << channel.name << ", "
+                std::cerr << "splinetree-icicle: " << shown << ": channel " << channel.name << ", "
                           << channel.tree.size() << " nodes, " << scene.items.size() << " drawn -> " << output << "\n";
         });
 }

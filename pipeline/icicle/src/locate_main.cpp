@@ -28,21 +28,22 @@ int main(int argc, char** argv) {
                 ->check(CLI::IsMember({"auto", "tree", "splines"}))->capture_default_str();
         },
         [&](const spt::CommonOptions& common) {
+            const std::string shown = spt::shown_path(input);
             const spt::Document doc = spt::read_container(input);
             const spt::Channel& c = spt::pick_channel(doc, channel_name, input);
             const bool has_map = c.pixel_node.size() == std::size_t(doc.width) * doc.height && !c.pixel_node.empty();
             if (source == "auto") source = has_map ? "tree" : "splines";
             if (source == "tree" && !has_map)
-                spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + c.name +
+                spt::fail(spt::kExitData, shown + ": channel " + c.name +
                                               " has no pixel map (a lossless container: tree output, or encode/pack --lossless)");
             if (source == "splines" && !c.has_splines)
-                spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + c.name +
+                spt::fail(spt::kExitData, shown + ": channel " + c.name +
                                               (has_map ? " has no splines (--source tree uses its pixel map)"
                                                        : " has neither a pixel map nor splines"));
-            if (coords.size() % 2 != 0) spt::fail(spt::kExitUsage, spt::shown_path(input) + ": pixel coordinates come in X Y pairs (see --help)");
+            if (coords.size() % 2 != 0) spt::fail(spt::kExitUsage, shown + ": pixel coordinates come in X Y pairs (see --help)");
             for (std::size_t k = 0; k < coords.size(); k += 2)
                 if (std::uint64_t(coords[k]) >= doc.width || std::uint64_t(coords[k + 1]) >= doc.height)
-                    spt::fail(spt::kExitUsage, spt::shown_path(input) + ": pixel (" + std::to_string(coords[k]) + ", " +
+                    spt::fail(spt::kExitUsage, shown + ": pixel (" + std::to_string(coords[k]) + ", " +
                                                    std::to_string(coords[k + 1]) + ") is outside the " +
                                                    std::to_string(doc.width) + "x" + std::to_string(doc.height) + " image");
             spt::NodeBBoxCache cache;
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
                     chain = source == "tree" ? spt::locate_from_pixel_map(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y))
                                              : spt::locate_from_splines(c, doc.width, doc.height, std::uint32_t(x), std::uint32_t(y), &cache.box);
                 } catch (const spt::Error& e) {
-                    spt::fail(e.exit_code, spt::shown_path(input) + ": " + e.what());
+                    spt::fail(e.exit_code, shown + ": " + e.what());
                 }
                 const auto& t = c.tree;
                 const bool removed = c.removed.size() == t.size();
@@ -79,7 +80,7 @@ int main(int argc, char** argv) {
                     std::cout << spt::json_line(out) << "\n";
                 } else {
                     if (!common.quiet)
-                        std::cout << spt::shown_path(input) << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
+                        std::cout << shown << ": pixel (" << x << ", " << y << "), channel " << c.name << " ("
                                   << (c.kind == spt::TreeKind::Max ? "max" : "min") << "-tree), from the " << src << "\n";
                     std::cout << "node\tlevel\tarea" << (removed ? "\tremoved" : "") << "\n";
                     for (auto v : chain) {

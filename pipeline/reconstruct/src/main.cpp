@@ -43,11 +43,12 @@ int main(int argc, char** argv) {
         },
         [&](const spt::CommonOptions& common) {
             spt::refuse_output_over_input(input, output);
+            const std::string shown = spt::shown_path(input);
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
             spt::naming_file(input, [&] { spt::require_pixels(doc); });
             const double decode_ms = ms_since(start);
-            if (doc.channels.empty()) spt::fail(spt::kExitData, spt::shown_path(input) + ": container has no channels");
+            if (doc.channels.empty()) spt::fail(spt::kExitData, shown + ": container has no channels");
             const int w = int(doc.width), h = int(doc.height);
             const spt::Channel& selected = spt::pick_channel(doc, channel_name, input);
             const bool all_splines = [&] {
@@ -59,14 +60,11 @@ int main(int argc, char** argv) {
             if (source == "tree" && (!nodes_text.empty() || interpolate))
                 spt::fail(spt::kExitUsage, "--nodes and --interpolate render splines: not with --source tree");
             if (source == "splines" && !all_splines)
-                spt::fail(spt::kExitData, spt::shown_path(input) + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
+                spt::fail(spt::kExitData, shown + ": container has no splines: run `splinetree encode` (or fit-splines) first, "
                                                   "or use --source tree");
 
             start = Clock::now();
             spt::PlaneImage planes;
-            planes.width = doc.width;
-            planes.height = doc.height;
-            planes.bit_depth = doc.bit_depth;
             std::vector<std::uint8_t> subset;
             std::vector<std::uint32_t> subset_nodes;
             if (!nodes_text.empty()) {
@@ -77,36 +75,29 @@ int main(int argc, char** argv) {
             std::vector<std::uint8_t> mask;
             if (mask_node >= 0) {
                 if (std::size_t(mask_node) >= selected.tree.size())
-                    spt::fail(spt::kExitUsage, spt::shown_path(input) + ": --mask " + std::to_string(mask_node) + " is not a node");
-                if (!selected.has_splines) spt::fail(spt::kExitData, spt::shown_path(input) + ": --mask needs splines");
+                    spt::fail(spt::kExitUsage, shown + ": --mask " + std::to_string(mask_node) + " is not a node");
+                if (!selected.has_splines) spt::fail(spt::kExitData, shown + ": --mask needs splines");
                 if (mask_node == 0)
                     mask.assign(std::size_t(w) * h, 1);  // the root is the whole image (the background)
                 else
                     mask = spt::naming_file(input,
                                             [&] { return spt::node_mask(selected.splines, std::uint32_t(mask_node), w, h); });
             } else {
-                for (const auto& c : doc.channels) planes.names.push_back(c.name);
-                for (const auto& c : doc.channels) {
-                    // An image file holds at most four planes; --raw-channels writes them all.
-                    if (!raw_channels && !spt::plane_is_written(planes.names, planes.planes.size())) {
-                        planes.planes.emplace_back();
-                        continue;
-                    }
+                // An image file holds at most four planes; --raw-channels writes them all.
+                planes = spt::document_planes(doc, raw_channels, [&](const spt::Channel& c) {
                     if (source == "tree") {
                         if (c.pixel_node.size() != std::size_t(w) * h)
-                            spt::fail(spt::kExitData, spt::shown_path(input) + ": channel " + c.name +
+                            spt::fail(spt::kExitData, shown + ": channel " + c.name +
                                                           " has no pixel map: --source tree needs a lossless container "
                                                           "(tree output, or encode/pack with --lossless)");
-                        planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
-                    } else {
-                        spt::RenderOptions options;
-                        options.threads = common.threads;
-                        options.interpolate = interpolate;
-                        if (&c == &selected) options.node_subset = subset;
-                        planes.planes.push_back(
-                            spt::naming_file(input, [&] { return spt::render_channel(c, w, h, options); }));
+                        return spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed);
                     }
-                }
+                    spt::RenderOptions options;
+                    options.threads = common.threads;
+                    options.interpolate = interpolate;
+                    if (&c == &selected) options.node_subset = subset;
+                    return spt::naming_file(input, [&] { return spt::render_channel(c, w, h, options); });
+                });
             }
             const double render_ms = ms_since(start);
 
@@ -115,7 +106,7 @@ int main(int argc, char** argv) {
             if (mask_node >= 0) {
                 std::vector<std::uint16_t> samples(mask.begin(), mask.end());
                 for (auto& s : samples) s = s ? 255 : 0;
-                spt::write_image(output, doc.width, doc.height, 1, 8, samples, 0.0, 1.0, false, false, orientation);
+                spt::write_image(output, doc.width, doc.height, 1, 8, samples, {.orientation = orientation});
             } else if (!highlight.empty() || !overlay.empty()) {
                 int channels = 0;
                 const auto samples = spt::planes_to_interleaved(planes, &channels);
@@ -125,7 +116,7 @@ int main(int argc, char** argv) {
                 for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
                     for (int k = 0; k < 3; ++k)
                         rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour_channels == 3 ? k : 0)] >> shift);
-                if (!selected.has_splines) spt::fail(spt::kExitData, spt::shown_path(input) + ": overlays need splines");
+                if (!selected.has_splines) spt::fail(spt::kExitData, shown + ": overlays need splines");
                 std::vector<std::uint32_t> chosen;
                 if (!highlight.empty()) {
                     chosen = spt::naming_file(input, [&] { return spt::parse_node_list(highlight, selected.tree.size()); });
@@ -139,15 +130,15 @@ int main(int argc, char** argv) {
                     if (overlay == "splines") spt::overlay_splines(selected.splines, all, w, h, rgb.data());
                     else spt::overlay_control_points(selected.splines, all, w, h, rgb.data());
                 }
-                spt::write_image(output, doc.width, doc.height, 3, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()), 0.0,
-                                 1.0, false, false, orientation);
+                spt::write_image(output, doc.width, doc.height, 3, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()),
+                                 {.orientation = orientation});
             } else if (raw_channels) {
                 const int channels = int(planes.planes.size());
                 std::vector<std::uint16_t> samples(std::size_t(w) * h * channels);
                 for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
                     for (int c = 0; c < channels; ++c) samples[p * channels + c] = planes.planes[c][p];
-                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples, 0.0, 1.0, false, false,
-                                 orientation);
+                spt::write_image(output, doc.width, doc.height, channels, doc.bit_depth, samples,
+                                 {.orientation = orientation});
             } else {
                 spt::write_document_image(output, doc, planes);
             }

@@ -13,21 +13,11 @@ void require_pixels(const Document& doc) {
 PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     require_pixels(doc);
     if (doc.channels.empty()) fail(kExitData, "the container has no channels: nothing to render");
-    PlaneImage planes;
-    planes.width = doc.width;
-    planes.height = doc.height;
-    planes.bit_depth = doc.bit_depth;
     RenderOptions all = options;
     all.node_subset = {};
-    for (const Channel& c : doc.channels) {
+    for (const Channel& c : doc.channels)
         if (!c.has_splines) fail(kExitData, "channel " + c.name + " has no splines: nothing to render");
-        planes.names.push_back(c.name);
-    }
-    for (std::size_t i = 0; i < doc.channels.size(); ++i)
-        planes.planes.push_back(plane_is_written(planes.names, i)
-                                    ? render_channel(doc.channels[i], int(doc.width), int(doc.height), all)
-                                    : std::vector<std::uint16_t>{});
-    return planes;
+    return document_planes(doc, false, [&](const Channel& c) { return render_channel(c, int(doc.width), int(doc.height), all); });
 }
 
 int document_orientation(const Document& doc) {
@@ -42,17 +32,18 @@ int document_orientation(const Document& doc) {
 StagedFile stage_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {
     int channels = 0;
     const auto samples = planes_to_interleaved(planes, &channels);
-    double lo = 0, hi = 1;
+    ImageWriteOptions how;
     // The reader checked its shape: META input.float_range is [lo, hi] when present.
     const auto input = doc.meta.find("input");
-    const bool from_float = input != doc.meta.end() && input->is_object() && input->contains("float_range");
-    if (from_float) {
+    how.from_float = input != doc.meta.end() && input->is_object() && input->contains("float_range");
+    if (how.from_float) {
         const auto& range = input->at("float_range");
-        lo = range.at(0).get<double>();
-        hi = range.at(1).get<double>();
+        how.float_lo = range.at(0).get<double>();
+        how.float_hi = range.at(1).get<double>();
     }
-    return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, lo, hi, from_float,
-                       channels == 2 || channels == 4, document_orientation(doc));
+    how.last_is_alpha = channels == 2 || channels == 4;
+    how.orientation = document_orientation(doc);
+    return stage_image(path, doc.width, doc.height, channels, doc.bit_depth, samples, how);
 }
 
 void write_document_image(const std::string& path, const Document& doc, const PlaneImage& planes) {

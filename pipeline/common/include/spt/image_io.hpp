@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "spt/document.hpp"
+#include "spt/image_write_options.hpp"
 #include "spt/staged_file.hpp"
 
 namespace spt {
@@ -54,20 +55,14 @@ std::vector<std::uint16_t> planes_to_interleaved(const PlaneImage& image, int* c
 bool plane_is_written(const std::vector<std::string>& names, std::size_t i);
 
 // Writes interleaved samples. The format follows the extension (png, tif/tiff, pgm/ppm/pnm,
-// exr, ...). bit_depth 8/16 for integer formats; EXR is written as half floats, mapping levels
-// back through [float_lo, float_hi] when from_float, else level / max. last_is_alpha: the last
-// channel is straight alpha (marked as alpha; EXR colour gets premultiplied by it); otherwise
-// the channels are written as they are (--raw-channels). orientation (1..8) is stored where the
-// format has the tag. Atomic (temp + rename).
+// exr, ...); bit_depth 8/16 for integer formats; `how` as ImageWriteOptions says. Atomic
+// (temp + rename).
 void write_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
-                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
-                 double float_lo = 0.0, double float_hi = 1.0, bool from_float = false, bool last_is_alpha = false,
-                 int orientation = 1);
+                 std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples, const ImageWriteOptions& how = {});
 // The same, left under a temporary name beside `path` (errors name `path`) for commit_staged.
 StagedFile stage_image(const std::string& path, std::uint32_t width, std::uint32_t height, int channels,
                        std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
-                       double float_lo = 0.0, double float_hi = 1.0, bool from_float = false,
-                       bool last_is_alpha = false, int orientation = 1);
+                       const ImageWriteOptions& how = {});
 
 // The colour transforms (exposed for tests): full-range JPEG YCbCr at `max_value` (255 or 65535).
 void rgb_to_ycbcr(int r, int g, int b, int max_value, std::uint16_t& y, std::uint16_t& cb, std::uint16_t& cr);
