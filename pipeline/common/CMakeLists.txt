@@ -1,9 +1,16 @@
-# Header-only pieces shared by the stages (B-spline basis, deterministic parallel loops).
+# Header-only pieces shared by the stages (B-spline basis, deterministic parallel loops), and
+# the tool contract of cli.hpp (run_tool: CLI11's parser, compiled once for every tool).
 add_library(spt_common_headers INTERFACE)
 target_include_directories(spt_common_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_common_headers INTERFACE Threads::Threads)
 target_link_libraries(spt_common_headers INTERFACE spt_document CLI11::CLI11)
 target_compile_definitions(spt_common_headers INTERFACE SPLINETREE_VERSION="${PROJECT_VERSION}")
+
+add_library(spt_cli STATIC src/cli.cpp)
+target_include_directories(spt_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(spt_cli PUBLIC spt_document CLI11::CLI11)
+target_compile_definitions(spt_cli PRIVATE SPLINETREE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(spt_common_headers INTERFACE spt_cli)
 
 # Image I/O (all formats OpenImageIO reads in, PNG/TIFF/PNM/EXR out) and the colour model.
 # OpenImageIO itself lives in a module loaded on the first image read or write

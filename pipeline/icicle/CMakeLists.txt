@@ -6,7 +6,7 @@ target_link_libraries(spt_icicle PUBLIC spt_document spt_render spt_common_heade
 
 # Stages: `icicle` (PNG/SVG plot, optionally beside the image) and `locate`.
 add_executable(splinetree-icicle src/icicle_main.cpp)
-target_link_libraries(splinetree-icicle PRIVATE spt_icicle spt_render spt_tree spt_format spt_image spt_common_headers)
+target_link_libraries(splinetree-icicle PRIVATE spt_icicle spt_render_image spt_tree spt_format spt_common_headers)
 add_executable(splinetree-locate src/locate_main.cpp)
 target_link_libraries(splinetree-locate PRIVATE spt_icicle spt_format spt_common_headers)
 install(TARGETS splinetree-icicle splinetree-locate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

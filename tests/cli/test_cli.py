@@ -250,6 +250,8 @@ class ReconstructOptions(Workdir):
         self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", "99999"], 64, "g.spt: node list")
         self.refused(["inspect", g, "--node", "99999"], 64, "g.spt: node 99999")
         self.refused(["inspect", g, "--channel", "Z", "--node", "3"], 64, "g.spt: ")
+        self.refused(["inspect", g, "--nodes", "2-1"], 64, "g.spt: node list '2-1': 2-1 is a reversed range")
+        self.refused(["inspect", g, "--nodes", "1", "--node", "1"], 64, "excludes")
         self.refused(["locate", g, "-1", "2"], 64, "not in range 0 to 268435456")
 
     def test_the_roots_mask_is_the_whole_image(self):
@@ -783,6 +785,15 @@ class CommonCli(Workdir):
             r = st("inspect", spt, "--node", big, check=False)
             self.assertEqual(r.returncode, 64)
             self.assertIn(big, r.stderr.decode())
+
+    def test_inspect_nodes_prints_each_node_as_one_json_line(self):
+        spt = self.lossless()
+        lines = st("inspect", spt, "--nodes", "1,3-5", "--json").stdout.decode().splitlines()
+        self.assertEqual(len(lines), 4)
+        for line, node in zip(lines, (1, 3, 4, 5)):
+            self.assertEqual(json.loads(line), json.loads(st("inspect", spt, "--node", str(node), "--json").stdout))
+        text = st("inspect", spt, "--nodes", "2,6").stdout
+        self.assertEqual(text, st("inspect", spt, "--node", "2").stdout + st("inspect", spt, "--node", "6").stdout)
 
     @unittest.skipUnless(os.path.exists("/dev/full"), "no /dev/full")
     def test_a_failed_stdout_write_is_an_error(self):

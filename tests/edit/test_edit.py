@@ -79,6 +79,10 @@ class EditCase(Workdir):
     def node(self, spt, node):
         return json.loads(st("inspect", spt, "--node", node, "--json").stdout)
 
+    def all_nodes(self, spt):
+        lines = st("inspect", spt, "--nodes", f"0-{self.node_count(spt) - 1}", "--json").stdout.splitlines()
+        return [json.loads(line) for line in lines]
+
 
 def centroid_area(mask):
     ys, xs = np.nonzero(mask)
@@ -317,8 +321,9 @@ class Selectors(EditCase):
         io.imsave(crop, io.imread("/usr/lib/python3/dist-packages/skimage/data/camera.png")[100:300, 150:350])
         spt = self.path("camera.spt")
         st("encode", crop, "-o", spt, "-q", "--preset", "compact")
-        n = self.node_count(spt)
-        nodes = [self.node(spt, i) for i in range(n)]
+        nodes = self.all_nodes(spt)
+        n = len(nodes)
+        self.assertEqual(n, self.node_count(spt))
         parent = [x["parent"] for x in nodes]
         level = np.array([x["level"] for x in nodes])
         area = np.array([x["area"] for x in nodes])

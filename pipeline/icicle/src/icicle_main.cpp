@@ -9,7 +9,7 @@
 #include "spt/container.hpp"
 #include "spt/icicle.hpp"
 #include "spt/image_io.hpp"
-#include "spt/render.hpp"
+#include "spt/render_image.hpp"
 
 namespace {
 
@@ -28,27 +28,13 @@ std::vector<std::uint8_t> image_rgb(const spt::Document& doc, const spt::Channel
     }
     if (!splines && !maps)
         spt::fail(spt::kExitData, spt::shown_path(file) + ": --with-image needs splines or a lossless pixel map in every channel");
-    spt::PlaneImage planes;
-    planes.width = doc.width;
-    planes.height = doc.height;
-    planes.bit_depth = doc.bit_depth;
-    for (const auto& c : doc.channels) {
-        planes.names.push_back(c.name);
-        if (splines) {
-            spt::RenderOptions options;
-            options.threads = threads;
-            planes.planes.push_back(spt::naming_file(file, [&] { return spt::render_channel(c, w, h, options); }));
-        } else {
-            planes.planes.push_back(spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed));
-        }
-    }
-    int channels = 0;
-    const auto samples = spt::planes_to_interleaved(planes, &channels);
-    const int colour = channels >= 3 ? 3 : 1;
-    const int shift = doc.bit_depth == 16 ? 8 : 0;
-    std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
-    for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
-        for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour == 3 ? k : 0)] >> shift);
+    const spt::PlaneImage planes = spt::document_planes(doc, false, [&](const spt::Channel& c) {
+        if (!splines) return spt::levels_from_pixel_map(c.tree, c.pixel_node, c.removed);
+        spt::RenderOptions options;
+        options.threads = threads;
+        return spt::naming_file(file, [&] { return spt::render_channel(c, w, h, options); });
+    });
+    std::vector<std::uint8_t> rgb = spt::preview_rgb8(planes);
     if (selected.empty()) return rgb;
     if (channel.has_splines) {
         spt::highlight_nodes(channel.splines, selected, w, h, rgb.data());

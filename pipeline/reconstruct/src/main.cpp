@@ -108,14 +108,7 @@ int main(int argc, char** argv) {
                 for (auto& s : samples) s = s ? 255 : 0;
                 spt::write_image(output, doc.width, doc.height, 1, 8, samples, {.orientation = orientation});
             } else if (!highlight.empty() || !overlay.empty()) {
-                int channels = 0;
-                const auto samples = spt::planes_to_interleaved(planes, &channels);
-                const int colour_channels = channels >= 3 ? 3 : 1;
-                std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
-                const int shift = doc.bit_depth == 16 ? 8 : 0;
-                for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
-                    for (int k = 0; k < 3; ++k)
-                        rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour_channels == 3 ? k : 0)] >> shift);
+                std::vector<std::uint8_t> rgb = spt::preview_rgb8(planes);
                 if (!selected.has_splines) spt::fail(spt::kExitData, shown + ": overlays need splines");
                 std::vector<std::uint32_t> chosen;
                 if (!highlight.empty()) {

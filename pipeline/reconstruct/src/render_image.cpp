@@ -20,6 +20,18 @@ PlaneImage render_document(const Document& doc, const RenderOptions& options) {
     return document_planes(doc, false, [&](const Channel& c) { return render_channel(c, int(doc.width), int(doc.height), all); });
 }
 
+std::vector<std::uint8_t> preview_rgb8(const PlaneImage& planes) {
+    int channels = 0;
+    const auto samples = planes_to_interleaved(planes, &channels);
+    const int colour = channels >= 3 ? 3 : 1;
+    const int shift = planes.bit_depth == 16 ? 8 : 0;
+    const std::size_t pixels = std::size_t(planes.width) * planes.height;
+    std::vector<std::uint8_t> rgb(pixels * 3);
+    for (std::size_t p = 0; p < pixels; ++p)
+        for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = std::uint8_t(samples[p * channels + (colour == 3 ? k : 0)] >> shift);
+    return rgb;
+}
+
 int document_orientation(const Document& doc) {
     // Older containers have none; any value but an integer 2..8 is ignored.
     const auto input = doc.meta.find("input");

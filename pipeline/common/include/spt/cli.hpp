@@ -2,15 +2,7 @@
 // one line "splinetree-NAME: message" on stderr with a sysexits-style exit code.
 #pragma once
 
-#include <malloc.h>
-
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <functional>
-#include <iostream>
-#include <new>
-#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -19,10 +11,6 @@
 #include "spt/cli_checks.hpp"
 #include "spt/errors.hpp"
 #include "spt/staged_file.hpp"
-
-#ifndef SPLINETREE_VERSION
-#define SPLINETREE_VERSION "0.0.0"
-#endif
 
 namespace spt {
 
@@ -38,18 +26,8 @@ inline void refuse_output_over_input(const std::string& input, const std::string
         fail(kExitUsage, output + ": -o names the input file (it would be replaced)");
 }
 
-inline std::string version_text(const std::string& tool) {
-    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.0: reads 1.x, writes 1.0)";
-}
-
-// Freed blocks up to 64 MiB stay in the heap for the next allocation instead of going back to
-// the kernel: a stage allocates and frees arrays of the image's or the container's size many
-// times (masks per edit operation, decode and rebuild buffers), and every fresh page costs a
-// fault on first touch (~5 us in a VM). Larger blocks are mapped and returned as before.
-inline void keep_freed_memory() {
-    ::mallopt(M_MMAP_THRESHOLD, 64 << 20);
-    ::mallopt(M_TRIM_THRESHOLD, 64 << 20);
-}
+// "splinetree-TOOL VERSION (container format ...)", what --version prints.
+std::string version_text(const std::string& tool);
 
 // The exit code and one-line message for the exception being handled (call inside a catch
 // block): run_tool's rule for a whole run, and a batch's for each of its jobs.
@@ -57,44 +35,7 @@ struct Failure {
     int exit_code;
     std::string message;
 };
-inline Failure current_failure() {
-    try {
-        throw;
-    } catch (const Error& e) {
-        return {e.exit_code, e.what()};
-    } catch (const std::bad_alloc&) {
-        return {kExitIo, "out of memory"};
-    } catch (const std::exception& e) {
-        return {kExitData, e.what()};
-    }
-}
-
-// CLI11 2.1 reads integers with strtoll(base 0): "010" would be octal 8, "09" an error, and a
-// number past 64 bits would be clamped. Every integer option reads decimal digits as decimal
-// (leading zeros dropped) and refuses one too large for 64 bits; the option's own type and
-// range checks follow.
-inline void read_integers_as_decimal(CLI::App& app) {
-    for (CLI::Option* option : app.get_options()) {
-        const std::string type = option->get_type_name();
-        const bool is_unsigned = type.starts_with("UINT");
-        if (!is_unsigned && !type.starts_with("INT")) continue;
-        option->transform(CLI::Validator(
-            [is_unsigned](std::string& value) -> std::string {
-                const std::size_t sign = !value.empty() && (value[0] == '-' || value[0] == '+') ? 1 : 0;
-                if (sign == value.size() || value.find_first_not_of("0123456789", sign) != std::string::npos)
-                    return {};  // not plain digits: CLI11's own reading (0x hex) or its error
-                const std::size_t first = value.find_first_not_of('0', sign);
-                const std::string digits = first == std::string::npos ? "0" : value.substr(first);
-                const std::string limit = is_unsigned ? "18446744073709551615"
-                                          : value[0] == '-' ? "9223372036854775808" : "9223372036854775807";
-                if (digits.size() > limit.size() || (digits.size() == limit.size() && digits > limit))
-                    return "value " + value + " is out of range";
-                value = value.substr(0, sign) + digits;
-                return {};
-            },
-            "", "decimal"));
-    }
-}
+Failure current_failure();
 
 // A JSON value as one line of output; bytes that are not UTF-8 (in a file name) are replaced,
 // not thrown on.
@@ -103,43 +44,9 @@ inline std::string json_line(const nlohmann::json& value, int indent = -1) {
 }
 
 // Runs a tool: `setup` declares its options on the app, `run` does the work after parsing.
-inline int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
-                    const std::function<void(CLI::App&, CommonOptions&)>& setup,
-                    const std::function<void(const CommonOptions&)>& run) {
-    CLI::App app{description, "splinetree-" + tool};
-    CommonOptions common;
-    app.set_version_flag("--version", version_text(tool));
-    app.add_flag("-q,--quiet", common.quiet, "Print nothing but errors");
-    app.add_option("-j,--threads", common.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
-    // Hidden: parse and check the arguments, then stop (make checks a manifest's options so).
-    bool check_only = false;
-    app.add_flag("--check-options", check_only)->group("");
-    setup(app, common);
-    read_integers_as_decimal(app);
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
-    } catch (const CLI::CallForVersion& e) {
-        return app.exit(e);
-    } catch (const CLI::ParseError& e) {
-        std::cerr << "splinetree-" << tool << ": " << e.what() << " (see --help)\n";
-        return kExitUsage;
-    }
-    if (check_only) return kExitOk;
-    keep_freed_memory();
-    try {
-        run(common);
-        // What went to stdout (a report, JSON lines) must have arrived, or the run failed.
-        errno = 0;
-        if (!std::cout.flush())
-            fail(kExitIo, std::string("<stdout>: write error") + (errno != 0 ? std::string(": ") + std::strerror(errno) : ""));
-    } catch (const std::exception&) {
-        const Failure f = current_failure();
-        std::cerr << "splinetree-" << tool << ": " << f.message << "\n";
-        return f.exit_code;
-    }
-    return kExitOk;
-}
+// (Compiled once in cli.cpp: CLI11's parser and help formatter are most of a tool's compile.)
+int run_tool(int argc, char** argv, const std::string& tool, const std::string& description,
+             const std::function<void(CLI::App&, CommonOptions&)>& setup,
+             const std::function<void(const CommonOptions&)>& run);
 
 }  // namespace spt

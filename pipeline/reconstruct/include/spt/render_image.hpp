@@ -34,6 +34,10 @@ PlaneImage document_planes(const Document& doc, bool every_plane, Make&& make) {
 // splines, or for a container of no pixels or no channels.
 PlaneImage render_document(const Document& doc, const RenderOptions& options = {});
 
+// The planes' colour as 8-bit RGB (w*h*3; gray repeated, alpha left out, 16-bit levels cut to
+// their high byte): the preview that highlights and overlays are drawn on.
+std::vector<std::uint8_t> preview_rgb8(const PlaneImage& planes);
+
 // The input's display orientation recorded in META (input.orientation, 2..8), else 1.
 int document_orientation(const Document& doc);
 
