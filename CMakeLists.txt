@@ -15,10 +15,11 @@ option(SPLINETREE_BENCH "Build the benchmarks in tools/bench" ON)
 
 add_compile_options(-Wall -Wextra -Werror)
 if(SPLINETREE_SANITIZE)
-  # -O1 (after the build type's -O3) compiles in half the time and is the level the sanitizers'
-  # documentation suggests; asserts stay on (-UNDEBUG). spt_render keeps its own -O3 (its
-  # kernels are the ones worth checking at the optimization they ship with).
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -UNDEBUG)
+  # -O0 (after the build type's -O3) for the code that is option handling, JSON and glue, which
+  # is most of the compile; the libraries whose loops the tests run hard get -O1, the level the
+  # sanitizers' documentation suggests (SANITIZED_AT_O1 below), and spt_render keeps its own -O3
+  # (its kernels are worth checking at the optimization they ship with). Asserts stay on.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O0 -UNDEBUG)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -37,9 +38,22 @@ include(GNUInstallDirs)
 # Every executable lands in build/bin, so `splinetree STAGE` finds its stages before install too.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# A tool: a thin shell over its stage library, installed into bin.
+function(splinetree_tool name)
+  add_executable(${name} ${ARGN})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
 add_subdirectory(format)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
+if(SPLINETREE_SANITIZE)
+  set(SANITIZED_AT_O1 spt_tree spt_skeleton spt_skeletonize_stage spt_splines spt_fit_stage spt_pack spt_format
+                      spt_augment spt_make_metrics spt_icicle)
+  foreach(lib ${SANITIZED_AT_O1})
+    target_compile_options(${lib} PRIVATE -O1)
+  endforeach()
+endif()
 if(SPLINETREE_TESTS)
   enable_testing()
   add_subdirectory(tests)

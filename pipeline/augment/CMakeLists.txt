@@ -7,6 +7,5 @@ target_link_libraries(spt_augment PUBLIC spt_document)
 target_compile_options(spt_augment PRIVATE -ffp-contract=off)
 
 # Stage: the `augment` tool over the library.
-add_executable(splinetree-augment src/main.cpp)
+splinetree_tool(splinetree-augment src/main.cpp)
 target_link_libraries(splinetree-augment PRIVATE spt_augment spt_render_image spt_format spt_common_headers)
-install(TARGETS splinetree-augment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

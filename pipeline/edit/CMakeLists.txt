@@ -4,6 +4,5 @@ target_include_directories(spt_edit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_edit PUBLIC spt_document PRIVATE spt_format spt_render spt_tree spt_augment spt_common_headers)
 
 # Stage: the `edit` tool over the library.
-add_executable(splinetree-edit src/main.cpp)
+splinetree_tool(splinetree-edit src/main.cpp)
 target_link_libraries(splinetree-edit PRIVATE spt_edit spt_format spt_render_image spt_common_headers)
-install(TARGETS splinetree-edit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -3,6 +3,5 @@ add_library(spt_encode STATIC src/encode_stage.cpp)
 target_include_directories(spt_encode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_encode PUBLIC spt_tree spt_skeletonize_stage spt_fit_stage spt_pack spt_image)
 
-add_executable(splinetree-encode src/main.cpp)
+splinetree_tool(splinetree-encode src/main.cpp)
 target_link_libraries(splinetree-encode PRIVATE spt_encode spt_format spt_common_headers)
-install(TARGETS splinetree-encode RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

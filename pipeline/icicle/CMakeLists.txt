@@ -5,8 +5,7 @@ target_include_directories(spt_icicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(spt_icicle PUBLIC spt_document spt_render spt_common_headers)
 
 # Stages: `icicle` (PNG/SVG plot, optionally beside the image) and `locate`.
-add_executable(splinetree-icicle src/icicle_main.cpp)
+splinetree_tool(splinetree-icicle src/icicle_main.cpp)
 target_link_libraries(splinetree-icicle PRIVATE spt_icicle spt_render_image spt_tree spt_format spt_common_headers)
-add_executable(splinetree-locate src/locate_main.cpp)
+splinetree_tool(splinetree-locate src/locate_main.cpp)
 target_link_libraries(splinetree-locate PRIVATE spt_icicle spt_format spt_common_headers)
-install(TARGETS splinetree-icicle splinetree-locate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

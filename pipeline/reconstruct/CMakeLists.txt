@@ -18,6 +18,5 @@ target_include_directories(spt_render_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(spt_render_image PUBLIC spt_render spt_image)
 
 # Stage: the `reconstruct` tool over the rendering library.
-add_executable(splinetree-reconstruct src/main.cpp)
+splinetree_tool(splinetree-reconstruct src/main.cpp)
 target_link_libraries(splinetree-reconstruct PRIVATE spt_render_image spt_tree spt_format spt_image spt_common_headers)
-install(TARGETS splinetree-reconstruct RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,7 +4,6 @@ target_include_directories(spt_tree PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_tree PUBLIC spt_document spt_image spt_common_headers)
 
 
-add_executable(splinetree-tree src/main.cpp)
+splinetree_tool(splinetree-tree src/main.cpp)
 target_link_libraries(splinetree-tree PRIVATE spt_tree spt_format spt_image spt_common_headers)
-install(TARGETS splinetree-tree RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

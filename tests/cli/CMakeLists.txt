@@ -4,3 +4,6 @@ spt_add_python_tests(cli test_shapes SyntheticShapes DevelopmentImageQuality Col
 add_test(NAME cli.InstallPrefix
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DIMAGE=${SPLINETREE_SKIMAGE_DATA}/camera.png
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+# Figures, not memory safety: the image quality bounds and the byte identity across thread
+# counts run in the release build only (the sanitizer build runs every other test).
+set_tests_properties(cli.DevelopmentImageQuality cli.Determinism PROPERTIES LABELS no-sanitize)

@@ -45,9 +45,10 @@ def node_ious(tmp, img, *options):
     spt = os.path.join(tmp, "shape.spt")
     st("encode", src, "-o", spt, "-q", *options)
     info = json.loads(st("inspect", spt, "--json").stdout)
+    last = info["channels"][0]["node_count"] - 1
     results = []
-    for node in range(1, info["channels"][0]["node_count"]):
-        attrs = json.loads(st("inspect", spt, "--node", node, "--json").stdout)
+    for node, line in enumerate(st("inspect", spt, "--nodes", f"1-{last}", "--json").stdout.splitlines(), start=1):
+        attrs = json.loads(line)
         labels = measure.label(img >= attrs["level"], connectivity=2)
         x0, y0, x1, y1 = attrs["bbox"]
         candidates = [r for r in measure.regionprops(labels) if r.bbox == (y0, x0, y1, x1)]

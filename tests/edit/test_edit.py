@@ -1,9 +1,13 @@
 """End-to-end tests of `splinetree edit`: one geometric expectation per operation, the selectors
 against independent computations, the script reader's errors, the schema, determinism, colour."""
+import atexit
 import glob
+import hashlib
 import json
 import os
+import shutil
 import sys
+import tempfile
 import unittest
 
 import jsonschema
@@ -16,6 +20,15 @@ sys.path.insert(0, os.path.join(HERE, "..", "common"))
 from sptest import Workdir, st  # noqa: E402
 
 SCHEMA = json.load(open(os.path.join(ROOT, "schemas", "edit.schema.json")))
+ENCODED = {}  # (image hash, name) -> container, for EditCase.encode
+_CACHE = []
+
+
+def encode_cache():
+    if not _CACHE:
+        _CACHE.append(tempfile.mkdtemp(prefix="spt-edit-fixtures-"))
+        atexit.register(shutil.rmtree, _CACHE[0], True)
+    return _CACHE[0]
 
 
 def disc_image(size=120, cx=60, cy=60, r=20, level=200, background=0):
@@ -52,7 +65,14 @@ class EditCase(Workdir):
         src = self.path(name + ".png")
         io.imsave(src, img, check_contrast=False)
         out = self.path(name + ".spt")
-        st("encode", src, "-o", out, "-q")
+        # The fixtures repeat from test to test: each image is encoded once per run (encode is
+        # deterministic; -j1 = -j2 and repeated runs are tested in cli.Determinism).
+        key = (hashlib.sha256(np.ascontiguousarray(img).tobytes() + str(img.shape).encode()).hexdigest(), name)
+        if key not in ENCODED:
+            cached = os.path.join(encode_cache(), f"{len(ENCODED)}.spt")
+            st("encode", src, "-o", cached, "-q")
+            ENCODED[key] = cached
+        shutil.copyfile(ENCODED[key], out)
         return out
 
     def write_script(self, s):
