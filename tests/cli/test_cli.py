@@ -252,6 +252,7 @@ class ReconstructOptions(Workdir):
         self.refused(["inspect", g, "--channel", "Z", "--node", "3"], 64, "g.spt: ")
         self.refused(["inspect", g, "--nodes", "2-1"], 64, "g.spt: node list '2-1': 2-1 is a reversed range")
         self.refused(["inspect", g, "--nodes", "1", "--node", "1"], 64, "excludes")
+        self.refused(["inspect", g, "--nodes", ""], 64, "g.spt: --nodes: an empty node list")
         self.refused(["locate", g, "-1", "2"], 64, "not in range 0 to 268435456")
 
     def test_the_roots_mask_is_the_whole_image(self):
@@ -600,7 +601,7 @@ class OutputPaths(Workdir):
         self.assertEqual(open(self.path("t.spt"), "rb").read(), spt)
 
 
-class Determinism(Workdir):
+class ThreadCount(Workdir):
     def test_thread_count_does_not_change_the_bytes(self):
         src = os.path.join(DATA, "coins.png")
         for threads in (1, 2):
@@ -608,6 +609,8 @@ class Determinism(Workdir):
         one, two = (open(self.path(f"e{t}.spt"), "rb").read() for t in (1, 2))
         self.assertEqual(one, two)
 
+
+class Determinism(Workdir):
     def test_stage_pipeline_through_pipes_equals_encode(self):
         src = os.path.join(DATA, "coins.png")
         st("encode", src, "-o", self.path("e.spt"), "-q")

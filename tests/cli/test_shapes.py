@@ -47,8 +47,11 @@ def node_ious(tmp, img, *options):
     info = json.loads(st("inspect", spt, "--json").stdout)
     last = info["channels"][0]["node_count"] - 1
     results = []
-    for node, line in enumerate(st("inspect", spt, "--nodes", f"1-{last}", "--json").stdout.splitlines(), start=1):
+    lines = st("inspect", spt, "--nodes", f"1-{last}", "--json").stdout.splitlines()
+    assert len(lines) == last, f"inspect --nodes 1-{last} printed {len(lines)} nodes"
+    for line in lines:
         attrs = json.loads(line)
+        node = attrs["node"]
         labels = measure.label(img >= attrs["level"], connectivity=2)
         x0, y0, x1, y1 = attrs["bbox"]
         candidates = [r for r in measure.regionprops(labels) if r.bbox == (y0, x0, y1, x1)]

@@ -66,8 +66,8 @@ class EditCase(Workdir):
         io.imsave(src, img, check_contrast=False)
         out = self.path(name + ".spt")
         # The fixtures repeat from test to test: each image is encoded once per run (encode is
-        # deterministic; -j1 = -j2 and repeated runs are tested in cli.Determinism).
-        key = (hashlib.sha256(np.ascontiguousarray(img).tobytes() + str(img.shape).encode()).hexdigest(), name)
+        # deterministic: cli.Determinism and cli.ThreadCount).
+        key = (hashlib.sha256(np.ascontiguousarray(img).tobytes() + str((img.shape, img.dtype)).encode()).hexdigest(), name)
         if key not in ENCODED:
             cached = os.path.join(encode_cache(), f"{len(ENCODED)}.spt")
             st("encode", src, "-o", cached, "-q")

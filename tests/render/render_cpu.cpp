@@ -1,5 +1,5 @@
-// Benchmark (not a ctest): single-thread full render of a container's first channel, best of N.
-// Usage: render_cpu IN.spt [N]
+// Benchmark (not a ctest): full render of a container's first channel on one thread (or T),
+// best of N, then the sampler alone. Usage: render_cpu IN.spt [N] [T]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,14 +14,14 @@ int main(int argc, char** argv) {
     const int reps = argc > 2 ? std::stoi(argv[2]) : 5;
     const spt::Document doc = spt::read_container(argv[1]);
     spt::RenderOptions opt;
-    opt.threads = 1;
+    opt.threads = argc > 3 ? std::stoi(argv[3]) : 1;
     double best = 1e30;
     for (int r = 0; r < reps; ++r) {
         const auto t = std::chrono::steady_clock::now();
         const auto img = spt::render_channel(doc.channels[0], int(doc.width), int(doc.height), opt);
         best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
     }
-    std::printf("single-thread full render: %.2f ms (best of %d)\n", best, reps);
+    std::printf("full render on %d thread%s: %.2f ms (best of %d)\n", opt.threads, opt.threads == 1 ? "" : "s", best, reps);
     // The sampler alone: every spline of every node (no repeated-spline skipping), best of N.
     const spt::Channel& ch = doc.channels[0];
     std::vector<spt::SplinePoint> samples;

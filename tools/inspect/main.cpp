@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
     bool json = false;
     std::int64_t node = -1;
     std::string node_list;
+    CLI::Option* nodes_option = nullptr;
     std::string channel;
     bool raw_meta = false;
     return spt::run_tool(
@@ -19,8 +20,8 @@ int main(int argc, char** argv) {
             app.add_option("file", file, "Container to inspect (- = stdin)")->required();
             app.add_flag("--json", json, "Print JSON: the summary follows schemas/inspect.schema.json; with --node, that node's object");
             auto* one = app.add_option("--node", node, "Print this node's attributes, branches and splines")->check(spt::kNonNegative);
-            app.add_option("--nodes", node_list, "The same for several nodes, e.g. 1,5,10-20 (with --json: one object per line)")
-                ->excludes(one);
+            nodes_option = app.add_option("--nodes", node_list, "The same for several nodes, e.g. 1,5,10-20 (with --json: one object per line)")
+                                ->excludes(one);
             app.add_flag("--meta", raw_meta, "Print the META chunk's JSON object (schemas/meta.schema.json)");
             app.add_option("--channel", channel, "Channel name or index for --node and --nodes (default: the first)");
         },
@@ -33,7 +34,8 @@ int main(int argc, char** argv) {
                 std::cout << spt::json_line(spt::container_meta_json(doc), json ? 2 : -1) << "\n";
                 return;
             }
-            if (node >= 0 || !node_list.empty()) {
+            if (nodes_option->count() > 0 && node_list.empty()) spt::fail(spt::kExitUsage, name + ": --nodes: an empty node list");
+            if (node >= 0 || nodes_option->count() > 0) {
                 if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
                 spt::naming_file(name, [&] {
                     const std::size_t c = channel.empty() ? 0 : spt::resolve_channel(doc, channel);

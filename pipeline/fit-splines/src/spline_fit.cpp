@@ -982,7 +982,8 @@ FitStats max_fit_error(const SplineList& list, std::size_t first, std::size_t co
             }
             best_comb = std::min({best_comb, cd, f1, f2});
             const Projection pj = project(pr.c, x[i], y[i], bt, 8);
-            // Distances and radii of the oracle come from spt::evaluate_spline, like the renderer.
+            // Distances and radii of the oracle come from spt::evaluate_spline (the renderer samples
+            // the same curve, from span polynomials equal to it up to rounding).
             const SplinePoint sp = evaluate_spline(pr.c.p, pr.c.cx, pr.c.cy, pr.c.cr, pr.c.n, pj.t);
             const double d2p = (sp.x - x[i]) * (sp.x - x[i]) + (sp.y - y[i]) * (sp.y - y[i]);
             best_deficit = std::min(best_deficit, std::sqrt(d2p) + r[i] - sp.r);

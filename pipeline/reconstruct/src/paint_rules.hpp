@@ -50,5 +50,9 @@ inline std::uint32_t paint_key(std::size_t node) { return static_cast<std::uint3
 // Per spline: 1 if the painter may skip it because a painted parent or child of its node holds
 // a bit-identical spline and is painted later (render.cpp). `paints` flags the painted nodes.
 std::vector<std::uint8_t> repeated_splines(const Channel& ch, const std::vector<std::uint8_t>& paints, int threads);
+// The same for node n's splines only, into flags[0 .. count); valid when can_share_splines.
+void repeated_splines_of(const Channel& ch, const std::vector<std::uint8_t>& paints, std::size_t n, std::uint8_t* flags);
+// False for arrays whose ranges do not hold together (nothing is then skipped).
+bool can_share_splines(const Channel& ch, const std::vector<std::uint8_t>& paints);
 
 }  // namespace spt::detail

@@ -15,7 +15,7 @@ void check_node(const Splines& splines, std::uint32_t node);
 
 // Splines [first, last) of `node` (a sub-range of its own splines), sampled and culled as
 // sample_node with a clip does: the samples of a node are those of its spline ranges in order.
-// Splines with skip[s] != 0 are left out (skip may be null).
+// Splines with skip[s - first] != 0 are left out (skip may be null).
 void sample_node_splines(const Splines& splines, std::uint32_t node, std::uint32_t first, std::uint32_t last,
                          double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out,
                          const std::uint8_t* skip = nullptr);

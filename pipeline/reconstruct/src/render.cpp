@@ -170,70 +170,73 @@ bool same_spline(const Splines& sp, std::uint32_t a, std::uint32_t b) {
 // the node that comes last in (key, index) order needs rasterizing: a copy is skipped when a
 // painted parent or child holds the same spline and comes later. Chains of skips climb that
 // order, so each group of copies keeps exactly its latest one: the image is unchanged.
+bool detail::can_share_splines(const Channel& ch, const std::vector<std::uint8_t>& paints) {
+    const Splines& sp = ch.splines;
+    const NodeArrays& t = ch.tree;
+    const std::size_t nodes = t.size();
+    // Malformed ranges: no skipping (the sampler reports them).
+    return ch.has_splines && t.parent.size() == nodes && paints.size() == nodes && t.child_offset.size() == nodes + 1 &&
+           sp.node_spline_offset.size() == nodes + 1 &&
+           std::is_sorted(sp.node_spline_offset.begin(), sp.node_spline_offset.end()) &&
+           std::is_sorted(t.child_offset.begin(), t.child_offset.end()) && t.child_offset.back() <= t.children.size() &&
+           sp.node_spline_offset.back() <= sp.degree.size();
+}
+
+// n's table of its own splines (open addressing, a power of two of at least twice as many
+// slots) is built for its first later painted neighbour, whose splines are looked up in it. In
+// a tree painted in index order those neighbours are n's children, so each spline is looked up
+// once, in its parent's table.
+void detail::repeated_splines_of(const Channel& ch, const std::vector<std::uint8_t>& paints, std::size_t n,
+                                 std::uint8_t* flags) {
+    const Splines& sp = ch.splines;
+    const NodeArrays& t = ch.tree;
+    const std::size_t nodes = t.size();
+    const std::uint32_t first = sp.node_spline_offset[n], last = sp.node_spline_offset[n + 1];
+    std::fill(flags, flags + (last - first), std::uint8_t{0});
+    if (n == 0 || !paints[n] || first == last) return;
+    constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
+    // Slots hold a spline and its hash's high half, so a probe reads no other array.
+    struct Slot {
+        std::uint32_t spline, tag;
+    };
+    thread_local std::vector<Slot> slots;
+    std::size_t mask = 0;
+    // Flags the splines of n that the later painted neighbour m also holds.
+    auto skip_shared = [&](std::size_t m) {
+        if (m >= nodes || !paints[m] || paint_key(m) <= paint_key(n)) return;
+        detail::check_node(sp, static_cast<std::uint32_t>(m));  // its control-point offsets, before hashing
+        if (mask == 0) {
+            detail::check_node(sp, static_cast<std::uint32_t>(n));
+            slots.assign(std::bit_ceil(2 * std::size_t(last - first)), Slot{kEmpty, 0});
+            mask = slots.size() - 1;
+            for (std::uint32_t a = first; a < last; ++a) {
+                const std::uint64_t h = spline_hash(sp, a);
+                std::size_t at = h & mask;
+                while (slots[at].spline != kEmpty) at = (at + 1) & mask;
+                slots[at] = {a, static_cast<std::uint32_t>(h >> 32)};
+            }
+        }
+        for (std::uint32_t b = sp.node_spline_offset[m]; b < sp.node_spline_offset[m + 1]; ++b) {
+            const std::uint64_t h = spline_hash(sp, b);
+            const std::uint32_t tag = static_cast<std::uint32_t>(h >> 32);
+            for (std::size_t at = h & mask; slots[at].spline != kEmpty; at = (at + 1) & mask) {
+                const std::uint32_t a = slots[at].spline;
+                if (slots[at].tag == tag && !flags[a - first] && same_spline(sp, a, b)) flags[a - first] = 1;
+            }
+        }
+    };
+    skip_shared(t.parent[n]);
+    for (std::uint32_t i = t.child_offset[n]; i < t.child_offset[n + 1]; ++i) skip_shared(t.children[i]);
+}
+
 std::vector<std::uint8_t> detail::repeated_splines(const Channel& ch, const std::vector<std::uint8_t>& paints,
                                                    int threads) {
     const Splines& sp = ch.splines;
-    const std::size_t nodes = ch.tree.size();
     std::vector<std::uint8_t> skip(sp.degree.size(), 0);
-    const NodeArrays& t = ch.tree;
-    if (!ch.has_splines || t.parent.size() != nodes || paints.size() != nodes || t.child_offset.size() != nodes + 1 ||
-        !std::is_sorted(sp.node_spline_offset.begin(), sp.node_spline_offset.end()) ||
-        !std::is_sorted(t.child_offset.begin(), t.child_offset.end()) || t.child_offset.back() > t.children.size() ||
-        sp.node_spline_offset.back() > sp.degree.size())
-        return skip;  // nothing to share (or malformed ranges: no skipping; the sampler reports them)
-    // Every painted spline's hash; then per painted node n an open-addressing table of its own
-    // splines (a power of two of at least twice as many slots; kEmpty marks a free slot) in which
-    // the splines of n's later painted neighbours are looked up. In a tree painted in level
-    // order those are n's children, so each spline is looked up once, in its parent's table.
-    // Each node writes only its own flags, so nodes run in parallel.
-    constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
-    std::vector<std::uint64_t> hash(sp.degree.size());
+    if (!can_share_splines(ch, paints)) return skip;
     parallel_for(
-        nodes, threads,
-        [&](int, std::size_t n) {
-            if (!paints[n]) return;
-            detail::check_node(sp, static_cast<std::uint32_t>(n));  // control-point offsets, before hashing
-            for (std::uint32_t s = sp.node_spline_offset[n]; s < sp.node_spline_offset[n + 1]; ++s)
-                hash[s] = spline_hash(sp, s);
-        },
-        64);
-    auto later = [&](std::size_t a, std::size_t b) { return paint_key(a) > paint_key(b); };  // a painted after b
-    parallel_for(
-        nodes, threads,
-        [&](int, std::size_t n) {
-            if (n == 0 || !paints[n]) return;
-            const std::uint32_t first = sp.node_spline_offset[n], last = sp.node_spline_offset[n + 1];
-            if (first == last) return;
-            // Slots hold a spline and its hash's high half, so a probe reads no other array.
-            struct Slot {
-                std::uint32_t spline, tag;
-            };
-            thread_local std::vector<Slot> slots;
-            std::size_t mask = 0;
-            // Flags the splines of n that the later painted neighbour m also holds.
-            auto skip_shared = [&](std::size_t m) {
-                if (m >= nodes || !paints[m] || !later(m, n)) return;
-                if (mask == 0) {  // n's table, built for its first later neighbour
-                    slots.assign(std::bit_ceil(2 * std::size_t(last - first)), Slot{kEmpty, 0});
-                    mask = slots.size() - 1;
-                    for (std::uint32_t a = first; a < last; ++a) {
-                        std::size_t at = hash[a] & mask;
-                        while (slots[at].spline != kEmpty) at = (at + 1) & mask;
-                        slots[at] = {a, static_cast<std::uint32_t>(hash[a] >> 32)};
-                    }
-                }
-                for (std::uint32_t b = sp.node_spline_offset[m]; b < sp.node_spline_offset[m + 1]; ++b) {
-                    const std::uint32_t tag = static_cast<std::uint32_t>(hash[b] >> 32);
-                    for (std::size_t at = hash[b] & mask; slots[at].spline != kEmpty; at = (at + 1) & mask) {
-                        const std::uint32_t a = slots[at].spline;
-                        if (slots[at].tag == tag && !skip[a] && same_spline(sp, a, b)) skip[a] = 1;
-                    }
-                }
-            };
-            skip_shared(t.parent[n]);
-            for (std::uint32_t i = t.child_offset[n]; i < t.child_offset[n + 1]; ++i) skip_shared(t.children[i]);
-        },
-        64);
+        ch.tree.size(), threads,
+        [&](int, std::size_t n) { repeated_splines_of(ch, paints, n, skip.data() + sp.node_spline_offset[n]); }, 64);
     return skip;
 }
 
@@ -262,7 +265,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
                   const RenderOptions& opt, std::uint16_t* out) {
     std::vector<std::uint8_t> paints(ch.tree.size(), 0);
     for (std::uint32_t n : nodes) paints[n] = 1;
-    const std::vector<std::uint8_t> skip = detail::repeated_splines(ch, paints, opt.threads);
+    const bool share = detail::can_share_splines(ch, paints);
     const std::size_t cw = static_cast<std::size_t>(clip.x1 - clip.x0);
     const std::size_t chh = static_cast<std::size_t>(clip.y1 - clip.y0);
     int threads = std::min(resolve_threads(opt.threads), 16);
@@ -270,6 +273,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
     struct alignas(64) Worker {  // own cache lines: the sample vectors grow all the time
         Coverage cov;
         std::vector<SplinePoint> samples;
+        std::vector<std::uint8_t> skip;  // the current node's repeated splines
     };
     std::vector<Worker> workers(static_cast<std::size_t>(threads));
     parallel_for(static_cast<std::size_t>(threads), threads, [&](int, std::size_t t) { workers[t].cov.reset(clip); });
@@ -284,8 +288,15 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
             const std::uint32_t n = order[i];
             Worker& wk = workers[static_cast<std::size_t>(worker)];
             wk.samples.clear();
-            detail::sample_node_splines(ch.splines, n, ch.splines.node_spline_offset[n], ch.splines.node_spline_offset[n + 1],
-                                        opt.max_spacing_px, clip, wk.samples, skip.data());
+            const std::uint32_t first = ch.splines.node_spline_offset[n], last = ch.splines.node_spline_offset[n + 1];
+            // The node's repeated splines here, not in a pass before: the work spreads over
+            // the workers with the nodes.
+            if (share) {
+                wk.skip.resize(last - first);
+                detail::repeated_splines_of(ch, paints, n, wk.skip.data());
+            }
+            detail::sample_node_splines(ch.splines, n, first, last, opt.max_spacing_px, clip, wk.samples,
+                                        share ? wk.skip.data() : nullptr);
             // Front to back: nodes come in descending key order, so the first node to cover a
             // pixel is the one the painter's algorithm leaves there, and a disc row over covered
             // pixels costs a word test (no union of discs per node).

@@ -13,6 +13,8 @@ namespace spt {
 
 namespace {
 
+SplinePoint control_point(const float* cx, const float* cy, const float* cr, int i) { return {cx[i], cy[i], cr[i]}; }
+
 double dist2_xy(const SplinePoint& a, const SplinePoint& b) {
     const double dx = a.x - b.x, dy = a.y - b.y;
     return dx * dx + dy * dy;
@@ -175,8 +177,7 @@ void check_spline(int degree, int n) {
 // proportional to t, and a linear radius has no bulge between samples, so no step cap.
 void sample_segment(const float* cx, const float* cy, const float* cr, const Spacing& spacing,
                     std::vector<SplinePoint>& out) {
-    const SplinePoint a = evaluate_spline(1, cx, cy, cr, 2, 0.0);
-    const SplinePoint b = evaluate_spline(1, cx, cy, cr, 2, 1.0);
+    const SplinePoint a = control_point(cx, cy, cr, 0), b = control_point(cx, cy, cr, 1);
     const double dx = b.x - a.x, dy = b.y - a.y, dr = b.r - a.r;
     const double length = std::sqrt(dx * dx + dy * dy);
     auto at = [&](double t) { return SplinePoint{a.x + t * dx, a.y + t * dy, a.r + t * dr}; };
@@ -197,9 +198,9 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
     // Per-thread scratch (no allocation per spline); contents never outlive this call.
     thread_local SpanPolys poly;
     poly.build(degree, cx, cy, cr, n);
-    // End points exactly as evaluate_spline gives them; interior from the span polynomials.
-    const SplinePoint first = evaluate_spline(degree, cx, cy, cr, n, 0.0);
-    const SplinePoint last = evaluate_spline(degree, cx, cy, cr, n, 1.0);
+    // End points: a clamped spline interpolates its end control points; interior from the span
+    // polynomials.
+    const SplinePoint first = control_point(cx, cy, cr, 0), last = control_point(cx, cy, cr, n - 1);
     auto eval = [&](double t) { return poly.eval(t); };
     const int spans = n - degree;
     if (std::equal(cx + 1, cx + n, cx) && std::equal(cy + 1, cy + n, cy)) {
@@ -333,7 +334,7 @@ void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uin
     const std::size_t budget = kMaxSamplesPerNode + 64 * static_cast<std::size_t>(std::max(0, clip.x1 - clip.x0)) *
                                                          static_cast<std::size_t>(std::max(0, clip.y1 - clip.y0));
     for (std::uint32_t s = first; s < last; ++s) {
-        if (skip != nullptr && skip[s] != 0) continue;
+        if (skip != nullptr && skip[s - first] != 0) continue;
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
         if (spline_misses(sp, c0, c1, clip)) continue;
         const int n = static_cast<int>(c1 - c0);
