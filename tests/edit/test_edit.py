@@ -20,15 +20,9 @@ sys.path.insert(0, os.path.join(HERE, "..", "common"))
 from sptest import Workdir, st  # noqa: E402
 
 SCHEMA = json.load(open(os.path.join(ROOT, "schemas", "edit.schema.json")))
-ENCODED = {}  # (image hash, name) -> container, for EditCase.encode
-_CACHE = []
-
-
-def encode_cache():
-    if not _CACHE:
-        _CACHE.append(tempfile.mkdtemp(prefix="spt-edit-fixtures-"))
-        atexit.register(shutil.rmtree, _CACHE[0], True)
-    return _CACHE[0]
+ENCODED = {}  # (image hash, name) -> its container in FIXTURES, for EditCase.encode
+FIXTURES = tempfile.mkdtemp(prefix="spt-edit-fixtures-")
+atexit.register(shutil.rmtree, FIXTURES, True)
 
 
 def disc_image(size=120, cx=60, cy=60, r=20, level=200, background=0):
@@ -69,7 +63,7 @@ class EditCase(Workdir):
         # deterministic: cli.Determinism and cli.ThreadCount).
         key = (hashlib.sha256(np.ascontiguousarray(img).tobytes() + str((img.shape, img.dtype)).encode()).hexdigest(), name)
         if key not in ENCODED:
-            cached = os.path.join(encode_cache(), f"{len(ENCODED)}.spt")
+            cached = os.path.join(FIXTURES, f"{len(ENCODED)}.spt")
             st("encode", src, "-o", cached, "-q")
             ENCODED[key] = cached
         shutil.copyfile(ENCODED[key], out)
@@ -100,7 +94,9 @@ class EditCase(Workdir):
         return json.loads(st("inspect", spt, "--node", node, "--json").stdout)
 
     def all_nodes(self, spt):
-        lines = st("inspect", spt, "--nodes", f"0-{self.node_count(spt) - 1}", "--json").stdout.splitlines()
+        count = self.node_count(spt)
+        lines = st("inspect", spt, "--nodes", f"0-{count - 1}", "--json").stdout.splitlines()
+        self.assertEqual(len(lines), count)
         return [json.loads(line) for line in lines]
 
 
@@ -343,7 +339,6 @@ class Selectors(EditCase):
         st("encode", crop, "-o", spt, "-q", "--preset", "compact")
         nodes = self.all_nodes(spt)
         n = len(nodes)
-        self.assertEqual(n, self.node_count(spt))
         parent = [x["parent"] for x in nodes]
         level = np.array([x["level"] for x in nodes])
         area = np.array([x["area"] for x in nodes])
