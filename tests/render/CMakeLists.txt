@@ -7,6 +7,6 @@ gtest_discover_tests(render_tests TEST_PREFIX render. DISCOVERY_TIMEOUT 60)
 add_executable(render_throughput render_throughput.cpp)
 target_link_libraries(render_throughput PRIVATE spt_render)
 
-# Benchmark, not a ctest: render_cpu IN.spt [reps] (single-thread full render of a container)
+# Benchmark, not a ctest: render_cpu IN.spt [reps] [threads] (full render of a container, one thread by default)
 add_executable(render_cpu render_cpu.cpp)
 target_link_libraries(render_cpu PRIVATE spt_render spt_format)
