@@ -515,6 +515,23 @@ class ImageFormatLimits(Workdir):
                          sorted(["ga.png", "ga.spt", "g16.png", "g16.spt", "wide.tif", "wide.spt", "wide.exr",
                                  "again.spt", "g16.tif"]))
 
+    def test_sides_past_a_writers_limit_are_refused_before_writing(self):
+        # libjpeg ended the process (exit 1, a bare line, a temporary file left behind) on a side
+        # past 65500; libpng printed its own lines past 1,000,000.
+        wide = np.tile(np.arange(256, dtype=np.uint8), 70000 // 256 + 1)[None, :70000]
+        with open(self.path("wide.pgm"), "wb") as f:
+            f.write(b"P5\n70000 1\n255\n" + wide.tobytes())
+        st("tree", self.path("wide.pgm"), "--lossless", "-q", "-o", self.path("wide.spt"))
+        self.fails(["reconstruct", self.path("wide.spt"), "--source", "tree", "-o", self.path("wide.jpg")], 64,
+                   self.path("wide.jpg") + ": jpeg output holds at most 65500 pixels a side, and the image is 70000 x 1")
+        with open(self.path("tall.pgm"), "wb") as f:
+            f.write(b"P5\n1 1000001\n255\n" + bytes(1000001))
+        st("tree", self.path("tall.pgm"), "--lossless", "-q", "-o", self.path("tall.spt"))
+        self.fails(["reconstruct", self.path("tall.spt"), "--source", "tree", "-o", self.path("tall.png")], 64,
+                   "png output holds at most 1000000 pixels a side")
+        st("reconstruct", self.path("wide.spt"), "--source", "tree", "-o", self.path("wide.png"))
+        self.assertEqual(sorted(os.listdir(self.dir)), ["tall.pgm", "tall.spt", "wide.pgm", "wide.png", "wide.spt"])
+
     def test_inputs_that_are_not_regular_files(self):
         self.fails(["tree", "-", "-o", self.path("x.spt")], 64, "stdin")
         os.mkfifo(self.path("in.png"))

@@ -490,6 +490,9 @@ class InputsAndIdentity(Workdir):
                  "--preset", "compact", "-q", check=False, timeout=60)
         self.assertEqual(r.returncode, 66, r.stderr)
         self.assertIn("pipe.png: not a regular file", r.stderr)
+        # The hash failed before any encode ran: the line is the reader's, not an encode failure.
+        self.assertNotIn("encode failed", r.stderr)
+        self.assertIn("failed: " + self.path("img", "pipe.png") + ": not a regular file", r.stderr)
         self.assertEqual(outputs(self.path("out")), ["camera.spt"])
 
     def test_stop_after_an_unreadable_input(self):

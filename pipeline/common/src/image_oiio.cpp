@@ -277,11 +277,26 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
 // without alpha (their own compression aside), and float images only EXR. A writer that makes
 // no file (the terminal viewer) is refused too, and so is gray+alpha outside PNG, TIFF and EXR:
 // OpenImageIO's DPX writer aborts the process on two channels.
-void check_writable(const std::string& writer, const std::string& shown, int channels,
-                    std::uint8_t bit_depth, bool has_alpha, bool from_float) {
+// The largest side a writer's library takes; past it libjpeg ends the process with a bare line,
+// and libpng (its default user limit) fails after printing its own.
+std::uint32_t max_side(const std::string& writer) {
+    if (writer == "jpeg") return 65500;
+    if (writer == "png") return 1000000;
+    if (writer == "webp") return 16383;
+    if (writer == "gif" || writer == "targa" || writer == "sgi") return 65535;
+    if (writer == "ico") return 256;
+    return std::numeric_limits<std::uint32_t>::max();
+}
+
+void check_writable(const std::string& writer, const std::string& shown, std::uint32_t width, std::uint32_t height,
+                    int channels, std::uint8_t bit_depth, bool has_alpha, bool from_float) {
     const bool full = writer == "png" || writer == "tiff" || writer == "openexr";
     const std::string use = " (write .png, .tif or .exr)";
     if (writer == "term" || writer == "null") fail(kExitUsage, shown + ": the " + writer + " writer makes no image file");
+    if (std::max(width, height) > max_side(writer))
+        fail(kExitUsage, shown + ": " + writer + " output holds at most " + std::to_string(max_side(writer)) +
+                             " pixels a side, and the image is " + std::to_string(width) + " x " +
+                             std::to_string(height) + " (write .tif or .exr)");
     if (full) return;
     if (from_float) fail(kExitUsage, shown + ": a float image needs .exr (" + writer + " would clip its range)");
     if (has_alpha || channels == 2 || channels == 4)
@@ -306,7 +321,7 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     auto output = OIIO::ImageOutput::create(file);
     if (!output) fail(kExitCantCreate, shown + ": no image writer for this file extension");
     const std::string writer = output->format_name();
-    check_writable(writer, shown, channels, bit_depth, last_is_alpha, from_float);
+    check_writable(writer, shown, width, height, channels, bit_depth, last_is_alpha, from_float);
     const bool is_float_format = writer == "openexr";
     const int max_value = bit_depth == 8 ? 255 : 65535;
     // Half floats end at 65504: a wider float range is written in 32-bit floats.

@@ -777,7 +777,7 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
                 results[i].state = StepResult::Failed;
                 results[i].exit_code = im.exit_code;
                 results[i].error = im.error;
-                failures.push_back(im.path + ": " + stage_name(s.stage) + " failed: " + im.error);
+                failures.push_back(im.error);  // the reader's message names the file (no step ran)
                 progress.error("splinetree-make: " + failures.back());
                 log_journal("fail " + std::string(stage_name(s.stage)) + " " + im.path);
                 if (!o.keep_going) stop = true;
