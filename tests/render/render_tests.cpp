@@ -181,6 +181,69 @@ TEST(SampleSpline, RadiusBulgeInsideASpanIsSampled) {
     EXPECT_LE(largest_gap, 6.0);
 }
 
+// Splines with control points far off the view (a shape perturbed or stretched off the image):
+// the parts whose discs cannot reach the view are not sampled, and the parts that can are
+// covered as densely as before. The cover test is the one above: every disc of a dense
+// reference that reaches the view lies within half the largest gap (+ the scallop depth) of a
+// single sampled disc.
+TEST(SampleSpline, PartsThatCannotReachTheViewAreLeftOut) {
+    const PixelRect view{0, 0, 96, 80};
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> in_x(0.f, 95.f), in_y(0.f, 79.f), radius(0.f, 6.f), far(-2500.f, 2500.f);
+    std::size_t all_samples = 0, view_samples = 0;
+    for (int trial = 0; trial < 36; ++trial) {
+        const int d = 1 + trial % 3, n = trial % 6 < 3 ? d + 1 : d + 4;
+        std::vector<float> x, y, r;
+        for (int i = 0; i < n; ++i) {
+            const bool off = i % 2 == trial % 2;
+            x.push_back(off ? far(rng) : in_x(rng));
+            y.push_back(off ? far(rng) : in_y(rng));
+            r.push_back(radius(rng));
+        }
+        x[0] = 3000.f;  // at least one control point well past the margin
+        std::vector<SplinePoint> all, seen, dense;
+        sample_spline_discs(d, x.data(), y.data(), r.data(), n, 0.5, all);
+        sample_spline_discs(d, x.data(), y.data(), r.data(), n, 0.5, seen, &view);
+        sample_spline(d, x.data(), y.data(), r.data(), n, 0.05, dense);
+        all_samples += all.size();
+        view_samples += seen.size();
+        double largest_gap = 0;
+        for (std::size_t i = 1; i < seen.size(); ++i)
+            largest_gap = std::max(largest_gap, std::hypot(seen[i].x - seen[i - 1].x, seen[i].y - seen[i - 1].y));
+        const double slack = 0.5 * std::min(largest_gap, 6.5) + kScallopDepth + 0.05 + 1e-9;
+        for (const SplinePoint& q : dense) {
+            const double R = q.r + 0.5;
+            if (q.x + R < view.x0 - 1 || q.x - R > view.x1 || q.y + R < view.y0 - 1 || q.y - R > view.y1) continue;
+            double best = -1e9;
+            for (const SplinePoint& p : seen) best = std::max(best, p.r - std::hypot(q.x - p.x, q.y - p.y) - q.r);
+            ASSERT_GE(best, -slack) << "trial " << trial << ": a disc at " << q.x << "," << q.y << " r " << q.r;
+        }
+    }
+    EXPECT_LT(view_samples * 10, all_samples);
+}
+
+TEST(SampleSpline, SplinesNearTheViewAreSampledWhole) {
+    // Control points within 64 px of the view: the same samples, bit for bit, as without a view.
+    const PixelRect view{0, 0, 96, 80};
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<float> nx(-64.f, 159.f), ny(-64.f, 143.f), radius(0.f, 9.f);
+    for (int trial = 0; trial < 300; ++trial) {
+        const int d = 1 + trial % 3, n = d + 1 + trial % 5;
+        std::vector<float> x, y, r;
+        for (int i = 0; i < n; ++i) {
+            x.push_back(nx(rng));
+            y.push_back(ny(rng));
+            r.push_back(radius(rng));
+        }
+        std::vector<SplinePoint> all, seen;
+        sample_spline_discs(d, x.data(), y.data(), r.data(), n, 0.5, all);
+        sample_spline_discs(d, x.data(), y.data(), r.data(), n, 0.5, seen, &view);
+        ASSERT_EQ(all.size(), seen.size()) << "trial " << trial;
+        for (std::size_t i = 0; i < all.size(); ++i)
+            ASSERT_TRUE(all[i].x == seen[i].x && all[i].y == seen[i].y && all[i].r == seen[i].r) << "trial " << trial;
+    }
+}
+
 TEST(SampleSpline, DegreeZeroIsItsControlPoints) {
     const float x[] = {1, 5, 9}, y[] = {2, 2, 3}, r[] = {1, 2, 3};
     std::vector<SplinePoint> s;
@@ -327,6 +390,30 @@ TEST(RenderChannel, WideImagesAndRegionsEqualTheNaivePainter) {
                     ASSERT_EQ(region[static_cast<std::size_t>(y) * 300 + x], naive[static_cast<std::size_t>(y) * 300 + x])
                         << "row kernel " << int(k) << " at " << x << "," << y;
         }
+    }
+}
+
+// Splines running far off the image: every painter (regions, thread counts) and the naive one
+// sample them for the image alike, so they still agree.
+TEST(RenderChannel, SplinesFarOffTheImageEqualTheNaivePainter) {
+    Channel ch = test::random_channel(7, 60, 120, 90, TreeKind::Max, 0.05);
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> far(-4000.f, 4000.f);
+    for (std::size_t c = 0; c < ch.splines.x.size(); c += 5) {
+        ch.splines.x[c] = far(rng);
+        ch.splines.y[c] = far(rng);
+    }
+    const auto naive = naive_render_channel(ch, 120, 90);
+    for (int threads : {1, 2}) {
+        RenderOptions opt;
+        opt.threads = threads;
+        EXPECT_EQ(render_channel(ch, 120, 90, opt), naive) << threads << " threads";
+        std::vector<std::uint16_t> region(naive.size(), 0);
+        render_region(ch, 120, 90, PixelRect{13, 7, 101, 60}, opt, region.data());
+        for (int y = 7; y < 60; ++y)
+            for (int x = 13; x < 101; ++x)
+                ASSERT_EQ(region[static_cast<std::size_t>(y) * 120 + x], naive[static_cast<std::size_t>(y) * 120 + x])
+                    << x << "," << y;
     }
 }
 
@@ -510,8 +597,9 @@ TEST(RenderChannel, TreeOrder) {
 }
 
 // Straight splines crossing a small image from a million pixels away on either side (valid
-// numbers, absurd geometry): refused as damage in bounded time, not sampled until memory runs out.
-TEST(RenderChannel, SplinesFarOutsideTheImageAreRefused) {
+// numbers, absurd geometry): only their parts near the image are sampled, so they render at
+// once (sampled whole, they were refused after 40 M samples).
+TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
     Channel ch;
     ch.has_splines = true;
     ch.tree.parent = {0, 0};
@@ -519,19 +607,40 @@ TEST(RenderChannel, SplinesFarOutsideTheImageAreRefused) {
     begin_node(ch.splines);
     begin_node(ch.splines);
     for (int k = 0; k < 20; ++k) add_spline(ch.splines, 1, {{-1e6f, 8.0f + k, 1}, {1e6f, 8.0f + k, 1}});
+    std::vector<SplinePoint> samples;
+    sample_node(ch.splines, 1, kDefaultSampleSpacing, PixelRect{0, 0, 32, 32}, samples);
+    EXPECT_LT(samples.size(), 20u * 2000u);
+    const auto img = render_channel(ch, 32, 32);
+    EXPECT_EQ(img, naive_render_channel(ch, 32, 32));
+    for (int y = 0; y < 32; ++y) EXPECT_EQ(img[static_cast<std::size_t>(y) * 32 + 16], y >= 7 && y <= 28 ? 100 : 10) << y;
+    // Discs larger than the spline's pieces all reach the image: nothing to leave out, and the
+    // halving must stop early (halving down to the view's size would take 2^40 pieces here).
+    ch.splines = {};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    add_spline(ch.splines, 3, {{-1e30f, 5, 1e30f}, {0, 5e29f, 1e30f}, {3e29f, -1e30f, 1e30f}, {1e30f, 5, 1e30f}});
+    EXPECT_EQ(render_channel(ch, 32, 32), std::vector<std::uint16_t>(32 * 32, 100));
+}
+
+// A node whose splines zigzag across the image millions of times is still refused as damage in
+// bounded time, not sampled until memory runs out.
+TEST(RenderChannel, NodesWithFarTooManySamplesAreRefused) {
+    Channel ch;
+    ch.has_splines = true;
+    ch.tree.parent = {0, 0};
+    ch.tree.level = {10, 100};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    std::vector<Cp> zigzag;
+    for (int i = 0; i < 12000; ++i) zigzag.push_back({i % 2 == 0 ? 0.f : 31.f, i % 2 == 0 ? 0.f : 31.f, 0.5f});
+    for (int k = 0; k < 9; ++k) add_spline(ch.splines, 1, zigzag);  // ~530 k samples each
     try {
         render_channel(ch, 32, 32);
         FAIL() << "rendered";
     } catch (const spt::Error& e) {
         EXPECT_EQ(e.exit_code, kExitData);
-        EXPECT_NE(std::string(e.what()).find("node 1: its splines run far outside the image"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("node 1: its splines are far too long for the image"), std::string::npos) << e.what();
     }
-    // One such spline is within the budget and renders its row.
-    ch.splines = {};
-    begin_node(ch.splines);
-    begin_node(ch.splines);
-    add_spline(ch.splines, 1, {{-1e5f, 8.0f, 1}, {1e5f, 8.0f, 1}});
-    EXPECT_EQ(render_channel(ch, 32, 32)[8 * 32 + 16], 100);
 }
 
 TEST(RenderChannel, NoSplinesGivesRootLevel) {

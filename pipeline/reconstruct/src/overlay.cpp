@@ -51,7 +51,7 @@ void highlight_nodes(const Splines& splines, std::span<const std::uint32_t> node
             continue;
         }
         samples.clear();
-        sample_node(splines, n, max_spacing_px, samples);
+        sample_node(splines, n, max_spacing_px, PixelRect{0, 0, w, h}, samples);
         detail::raster_runs(samples, PixelRect{0, 0, w, h}, diff, [&](int y, int xb, int xe) {
             std::memset(mask.data() + static_cast<std::size_t>(y) * w + xb, 1, static_cast<std::size_t>(xe - xb));
         });

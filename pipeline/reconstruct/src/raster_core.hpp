@@ -13,12 +13,14 @@ namespace spt::detail {
 // Throws spt::Error(kExitData) unless node's spline and control-point offsets are in range.
 void check_node(const Splines& splines, std::uint32_t node);
 
-// Splines [first, last) of `node` (a sub-range of its own splines), sampled and culled as
-// sample_node with a clip does: the samples of a node are those of its spline ranges in order.
-// Splines with skip[s - first] != 0 are left out (skip may be null).
+// Splines [first, last) of `node` (a sub-range of its own splines), sampled for `view` as
+// sample_node with a view does, and those that cannot reach `clip` (within the view: a region
+// being re-rendered, a pixel being located) left out whole, which changes no other spline's
+// samples. The samples of a node are those of its spline ranges in order. Splines with
+// skip[s - first] != 0 are left out (skip may be null).
 void sample_node_splines(const Splines& splines, std::uint32_t node, std::uint32_t first, std::uint32_t last,
-                         double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out,
-                         const std::uint8_t* skip = nullptr);
+                         double max_spacing_px, const PixelRect& view, const PixelRect& clip,
+                         std::vector<SplinePoint>& out, const std::uint8_t* skip = nullptr);
 
 // A usable disc: finite centre and squared radius, r + 0.5 >= 0.
 inline bool disc_valid(const SplinePoint& s, double& R, double& R2) {

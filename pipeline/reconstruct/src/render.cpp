@@ -30,7 +30,7 @@ void rasterize_node(const Splines& splines, std::uint32_t node, int image_w, int
                     RasterScratch& scratch, NodeMask& out, double max_spacing_px) {
     check_image(image_w, image_h);
     scratch.samples.clear();
-    sample_node(splines, node, max_spacing_px, scratch.samples);
+    sample_node(splines, node, max_spacing_px, PixelRect{0, 0, image_w, image_h}, scratch.samples);
     out.x0 = out.y0 = out.width = out.height = 0;
     out.inside.clear();
     // Runs arrive row by row; record them, then crop the mask to their extent.
@@ -63,7 +63,7 @@ void naive_rasterize_node(const Splines& splines, std::uint32_t node, int image_
     check_image(image_w, image_h);
     full_mask.assign(static_cast<std::size_t>(image_w) * static_cast<std::size_t>(image_h), 0);
     std::vector<SplinePoint> samples;
-    sample_node(splines, node, max_spacing_px, samples);
+    sample_node(splines, node, max_spacing_px, PixelRect{0, 0, image_w, image_h}, samples);
     for (const SplinePoint& s : samples) {
         double R, R2;
         if (!detail::disc_valid(s, R, R2)) continue;
@@ -95,7 +95,7 @@ PixelRect node_shape_extent(const Splines& splines, std::uint32_t node, const Pi
     int x0 = image.x1, y0 = image.y1, x1 = image.x0 - 1, y1 = image.y0 - 1;  // inclusive while gathering
     for (std::uint32_t s = splines.node_spline_offset[node]; s < splines.node_spline_offset[node + 1]; ++s) {
         samples.clear();
-        detail::sample_node_splines(splines, node, s, s + 1, max_spacing_px, image, samples);
+        detail::sample_node_splines(splines, node, s, s + 1, max_spacing_px, image, image, samples);
         for (const SplinePoint& p : samples) {
             double R, R2;
             if (!detail::disc_valid(p, R, R2)) continue;
@@ -124,7 +124,7 @@ std::vector<std::uint8_t> node_mask(const Splines& splines, std::uint32_t node, 
     std::vector<std::uint8_t> mask(static_cast<std::size_t>(image_w) * static_cast<std::size_t>(image_h), 0);
     std::vector<SplinePoint> samples;
     std::vector<double> diff;
-    sample_node(splines, node, max_spacing_px, samples);
+    sample_node(splines, node, max_spacing_px, PixelRect{0, 0, image_w, image_h}, samples);
     detail::raster_runs(samples, PixelRect{0, 0, image_w, image_h}, diff, [&](int y, int xb, int xe) {
         std::memset(mask.data() + static_cast<std::size_t>(y) * image_w + xb, 1, static_cast<std::size_t>(xe - xb));
     });
@@ -260,8 +260,8 @@ struct Coverage {
     detail::CoverageView view() { return {bits.data(), col_stride, keys.data(), key_stride, clip.y0}; }
 };
 
-// Renders `nodes` into the clip rect of `out` (row stride w).
-void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
+// Renders `nodes` into the clip rect of `out` (a w x h image, the samples' view).
+void render_nodes(const Channel& ch, int w, int h, const PixelRect& clip, const std::vector<std::uint32_t>& nodes,
                   const RenderOptions& opt, std::uint16_t* out) {
     std::vector<std::uint8_t> paints(ch.tree.size(), 0);
     for (std::uint32_t n : nodes) paints[n] = 1;
@@ -295,7 +295,7 @@ void render_nodes(const Channel& ch, int w, const PixelRect& clip, const std::ve
                 wk.skip.resize(last - first);
                 detail::repeated_splines_of(ch, paints, n, wk.skip.data());
             }
-            detail::sample_node_splines(ch.splines, n, first, last, opt.max_spacing_px, clip, wk.samples,
+            detail::sample_node_splines(ch.splines, n, first, last, opt.max_spacing_px, PixelRect{0, 0, w, h}, clip, wk.samples,
                                         share ? wk.skip.data() : nullptr);
             // Front to back: nodes come in descending key order, so the first node to cover a
             // pixel is the one the painter's algorithm leaves there, and a disc row over covered
@@ -325,7 +325,7 @@ std::vector<std::uint16_t> render_channel(const Channel& ch, int w, int h, const
     std::vector<std::uint32_t> nodes;
     for (std::size_t n = 1; n < ch.tree.size(); ++n)
         if (painted(ch, opt, n)) nodes.push_back(static_cast<std::uint32_t>(n));
-    render_nodes(ch, w, PixelRect{0, 0, w, h}, nodes, opt, image.data());
+    render_nodes(ch, w, h, PixelRect{0, 0, w, h}, nodes, opt, image.data());
     if (opt.interpolate) return detail::render_interpolated(ch, w, h, image, opt);
     return image;
 }
@@ -367,7 +367,7 @@ void render_region(const Channel& ch, int w, int h, PixelRect region, const Rend
         const PixelRect b = cache != nullptr ? cache->box[n] : node_bbox(ch.splines, static_cast<std::uint32_t>(n), w, h);
         if (!intersect(b, clip).empty()) nodes.push_back(static_cast<std::uint32_t>(n));
     }
-    render_nodes(ch, w, clip, nodes, opt, image);
+    render_nodes(ch, w, h, clip, nodes, opt, image);
 }
 
 std::uint32_t covering_node(const Channel& ch, int w, int h, int x, int y, CoverRule rule,
@@ -389,7 +389,8 @@ std::uint32_t covering_node(const Channel& ch, int w, int h, int x, int y, Cover
         const PixelRect box = use_boxes ? (*boxes)[v] : node_bbox(ch.splines, v, w, h);
         if (x < box.x0 || x >= box.x1 || y < box.y0 || y >= box.y1) return false;
         samples.clear();
-        sample_node(ch.splines, v, kDefaultSampleSpacing, clip, samples);
+        detail::sample_node_splines(ch.splines, v, ch.splines.node_spline_offset[v], ch.splines.node_spline_offset[v + 1],
+                                    kDefaultSampleSpacing, PixelRect{0, 0, w, h}, clip, samples);
         for (const SplinePoint& s : samples) {
             double R, R2;
             if (!detail::disc_valid(s, R, R2)) continue;

@@ -167,6 +167,130 @@ void walk(const Eval& eval, TOf&& t_of, double length, double cap, const SplineP
     refiner.refine(tprev, prev, 1.0, last, 0);
 }
 
+// Culling against the view (the rectangle whose pixels are wanted): every disc of a piece of a
+// spline lies in the box of the piece's Bezier control points widened by their largest
+// R = r + 0.5, since x, y and r are convex combinations of them. A piece whose widened box
+// misses the view (with spline_misses' pixel of slack) draws nothing there and is not sampled:
+// a shape moved or stretched far off the image then costs what its visible part costs.
+struct TRange {
+    double a, b;  // parameter interval, a < b
+};
+constexpr int kCullDepth = 6;          // pieces down to 1/64 of a knot span
+constexpr int kMaxCullDepth = 40;      // longer pieces crossing the view's edge, further
+constexpr double kCullMargin = 64.0;   // control points this close to the view: no culling
+
+using Bezier = std::array<SplinePoint, kMaxSplineDegree + 1>;
+
+struct PieceBox {
+    double xmin, xmax, ymin, ymax, rmax;
+};
+
+PieceBox piece_box(const Bezier& b, int p) {
+    PieceBox box{b[0].x, b[0].x, b[0].y, b[0].y, b[0].r};
+    for (std::size_t i = 1; i <= static_cast<std::size_t>(p); ++i) {
+        box.xmin = std::min(box.xmin, b[i].x);
+        box.xmax = std::max(box.xmax, b[i].x);
+        box.ymin = std::min(box.ymin, b[i].y);
+        box.ymax = std::max(box.ymax, b[i].y);
+        box.rmax = std::max(box.rmax, b[i].r);
+    }
+    return box;
+}
+
+bool box_misses(const PieceBox& box, const PixelRect& view) {
+    const double R = box.rmax + 0.5;
+    if (R < 0.0) return true;
+    return box.xmax + R + 1.0 < view.x0 || box.xmin - R - 1.0 > view.x1 - 1 || box.ymax + R + 1.0 < view.y0 ||
+           box.ymin - R - 1.0 > view.y1 - 1;
+}
+
+bool box_inside(const PieceBox& box, const PixelRect& view) {
+    return box.xmin >= view.x0 && box.xmax <= view.x1 - 1 && box.ymin >= view.y0 && box.ymax <= view.y1 - 1;
+}
+
+void keep_range(double a, double b, std::vector<TRange>& out) {
+    if (!out.empty() && out.back().b == a)
+        out.back().b = b;
+    else
+        out.push_back({a, b});
+}
+
+// The parts of piece b (parameter [t0, t1]) that may reach the view, by halving (de Casteljau).
+void visible_pieces(const Bezier& b, int p, double t0, double t1, int depth, const PixelRect& view,
+                    std::vector<TRange>& out) {
+    const PieceBox box = piece_box(b, p);
+    if (box_misses(box, view)) return;
+    // Kept once inside the view; halving stops at 1/64 of a span unless the piece is still longer
+    // than the view and than its own discs (a piece kept is sampled whole; discs larger than
+    // the piece may all reach the view, and then halving would find nothing to leave out).
+    const double extent = std::max(box.xmax - box.xmin, box.ymax - box.ymin);
+    const double side = std::max(view.x1 - view.x0, view.y1 - view.y0);
+    const bool small = !(extent > side) || box.rmax + 0.5 >= extent;
+    if (box_inside(box, view) || depth == kMaxCullDepth || (depth >= kCullDepth && small)) {
+        keep_range(t0, t1, out);
+        return;
+    }
+    Bezier left{}, right{}, w = b;
+    auto mid = [](const SplinePoint& u, const SplinePoint& v) {
+        return SplinePoint{0.5 * (u.x + v.x), 0.5 * (u.y + v.y), 0.5 * (u.r + v.r)};
+    };
+    left[0] = w[0];
+    right[static_cast<std::size_t>(p)] = w[static_cast<std::size_t>(p)];
+    for (int level = 1; level <= p; ++level) {
+        for (int i = 0; i + level <= p; ++i) w[static_cast<std::size_t>(i)] = mid(w[static_cast<std::size_t>(i)], w[static_cast<std::size_t>(i) + 1]);
+        left[static_cast<std::size_t>(level)] = w[0];
+        right[static_cast<std::size_t>(p - level)] = w[static_cast<std::size_t>(p - level)];
+    }
+    const double tm = 0.5 * (t0 + t1);
+    visible_pieces(left, p, t0, tm, depth + 1, view, out);
+    visible_pieces(right, p, tm, t1, depth + 1, view, out);
+}
+
+// False when the whole spline is to be sampled, as it is in the usual case: every control point
+// within kCullMargin of the view. A non-finite control point proves nothing either.
+bool may_cull(const float* cx, const float* cy, const float* cr, int n, const PixelRect* view) {
+    if (view == nullptr || view->empty()) return false;
+    bool near = true;
+    for (int i = 0; i < n; ++i) {
+        if (!std::isfinite(cx[i]) || !std::isfinite(cy[i]) || !std::isfinite(cr[i])) return false;
+        near = near && cx[i] >= view->x0 - kCullMargin && cx[i] <= view->x1 - 1 + kCullMargin &&
+               cy[i] >= view->y0 - kCullMargin && cy[i] <= view->y1 - 1 + kCullMargin;
+    }
+    return !near;
+}
+
+bool is_whole(const std::vector<TRange>& ranges) {
+    return ranges.size() == 1 && ranges[0].a == 0.0 && ranges[0].b == 1.0;
+}
+
+// The parameter ranges of a spline of degree p (its span polynomials, power basis, tau^0 first)
+// that may reach the view.
+void visible_ranges(int p, const std::vector<std::array<double, 12>>& coef, const PixelRect& view,
+                    std::vector<TRange>& out) {
+    out.clear();
+    const int spans = static_cast<int>(coef.size());
+    for (int k = 0; k < spans; ++k) {
+        // Power basis -> Bezier control points: b_i = sum_{e <= i} C(i, e) / C(p, e) c_e.
+        const double* c = coef[static_cast<std::size_t>(k)].data();
+        Bezier b{};
+        for (int i = 0; i <= p; ++i) {
+            double v[3] = {0.0, 0.0, 0.0}, weight = 1.0;  // C(i, e) / C(p, e), from e = 0
+            for (int e = 0; e <= i; ++e) {
+                for (int d = 0; d < 3; ++d) v[d] += weight * c[4 * d + e];
+                if (e < i) weight = weight * (i - e) / (p - e);
+            }
+            b[static_cast<std::size_t>(i)] = {v[0], v[1], v[2]};
+        }
+        visible_pieces(b, p, static_cast<double>(k) / spans, static_cast<double>(k + 1) / spans, 0, view, out);
+    }
+}
+
+// Per-thread scratch for the visible ranges (no allocation per spline).
+std::vector<TRange>& range_scratch() {
+    thread_local std::vector<TRange> ranges;
+    return ranges;
+}
+
 void check_spline(int degree, int n) {
     if (degree < 0 || degree > kMaxSplineDegree || n <= degree)
         fail(kExitData, "spline of degree " + std::to_string(degree) + " with " + std::to_string(n) +
@@ -175,24 +299,71 @@ void check_spline(int degree, int n) {
 
 // Degree 1 with two control points is a straight segment with a linear radius: arc length is
 // proportional to t, and a linear radius has no bulge between samples, so no step cap.
-void sample_segment(const float* cx, const float* cy, const float* cr, const Spacing& spacing,
-                    std::vector<SplinePoint>& out) {
-    const SplinePoint a = control_point(cx, cy, cr, 0), b = control_point(cx, cy, cr, 1);
+void sample_segment(const SplinePoint& a, const SplinePoint& b, const Spacing& spacing, std::vector<SplinePoint>& out) {
     const double dx = b.x - a.x, dy = b.y - a.y, dr = b.r - a.r;
     const double length = std::sqrt(dx * dx + dy * dy);
     auto at = [&](double t) { return SplinePoint{a.x + t * dx, a.y + t * dy, a.r + t * dr}; };
     walk(at, [&](double pos) { return pos / length; }, length, length, a, b, spacing, out);
 }
 
+// The segment's visible parts, each sampled as a segment of its own (a sub-segment of a straight
+// segment with a linear radius is one too).
+void sample_segment_in(const float* cx, const float* cy, const float* cr, const Spacing& spacing,
+                       const PixelRect* view, std::vector<SplinePoint>& out) {
+    const SplinePoint a = control_point(cx, cy, cr, 0), b = control_point(cx, cy, cr, 1);
+    if (!may_cull(cx, cy, cr, 2, view)) return sample_segment(a, b, spacing, out);
+    std::vector<TRange>& ranges = range_scratch();
+    ranges.clear();
+    visible_pieces(Bezier{a, b}, 1, 0.0, 1.0, 0, *view, ranges);
+    if (is_whole(ranges)) return sample_segment(a, b, spacing, out);
+    auto at = [&](double t) {
+        return t == 0.0 ? a : t == 1.0 ? b : SplinePoint{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.r + t * (b.r - a.r)};
+    };
+    for (const TRange& range : ranges) sample_segment(at(range.a), at(range.b), spacing, out);
+}
+
+// Samples t in [ta, tb] of the curve, from `first` (at ta) to `last` (at tb): steps in t of the
+// wanted length at the local speed (at most a span: each span gets a sample), then the refiner
+// splits whatever came out too far apart or hides a bulge.
+template <class Eval>
+void walk_curve(const SpanPolys& poly, Refiner<Eval>& refiner, double ta, double tb, const SplinePoint& first,
+                const SplinePoint& last) {
+    refiner.out.push_back(first);
+    SplinePoint prev = first;
+    double t = ta;
+    const double max_dt = 1.0 / (poly.n - poly.degree);
+    // The step from a point is sized by the point before it (speed and radius one sample old):
+    // the square root and division then overlap the next evaluation instead of waiting for it.
+    // The refiner still splits every gap that comes out too long.
+    const auto step_for = [&](const SplinePoint& at, double v) {
+        const double step = 0.9 * refiner.spacing.at(at.r);
+        return v * max_dt > step ? step / v : max_dt;
+    };
+    double v_prev = poly.speed(ta);
+    double dt = step_for(first, v_prev);
+    for (std::size_t i = 0; i + 1 < kMaxSamplesPerSpline; ++i) {
+        if (!(dt > 0.0) || t + dt >= tb) break;
+        double v2;
+        const SplinePoint p = poly.eval_speed2(t + dt, v2);
+        const double next_dt = step_for(prev, v_prev);
+        v_prev = std::sqrt(v2);
+        refiner.refine(t, prev, t + dt, p, 0);
+        prev = p;
+        t += dt;
+        dt = next_dt;
+    }
+    refiner.refine(t, prev, tb, last, 0);
+}
+
 void sample_curve(int degree, const float* cx, const float* cy, const float* cr, int n, const Spacing& spacing,
-                  std::vector<SplinePoint>& out) {
+                  const PixelRect* view, std::vector<SplinePoint>& out) {
     if (degree == 0) {
         const int count = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(n), kMaxSamplesPerSpline));
         for (int i = 0; i < count; ++i) out.push_back({cx[i], cy[i], cr[i]});
         return;
     }
     if (degree == 1 && n == 2) {
-        sample_segment(cx, cy, cr, spacing, out);
+        sample_segment_in(cx, cy, cr, spacing, view, out);
         return;
     }
     // Per-thread scratch (no allocation per spline); contents never outlive this call.
@@ -211,34 +382,24 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
         out.push_back(last);
         return;
     }
-    // Steps in t of the wanted length at the local speed (at most a span: each span gets a sample),
-    // then the refiner splits whatever came out too far apart or hides a bulge.
     Refiner<decltype(eval)> refiner{eval, spacing, out};
-    out.push_back(first);
-    SplinePoint prev = first;
-    double t = 0.0;
-    const double max_dt = 1.0 / spans;
-    // The step from a point is sized by the point before it (speed and radius one sample old):
-    // the square root and division then overlap the next evaluation instead of waiting for it.
-    // The refiner still splits every gap that comes out too long.
-    const auto step_for = [&](const SplinePoint& at, double v) {
-        const double step = 0.9 * spacing.at(at.r);
-        return v * max_dt > step ? step / v : max_dt;
-    };
-    double v_prev = poly.speed(0.0);
-    double dt = step_for(first, v_prev);
-    for (std::size_t i = 0; i + 1 < kMaxSamplesPerSpline; ++i) {
-        if (!(dt > 0.0) || t + dt >= 1.0) break;
-        double v2;
-        const SplinePoint p = poly.eval_speed2(t + dt, v2);
-        const double next_dt = step_for(prev, v_prev);
-        v_prev = std::sqrt(v2);
-        refiner.refine(t, prev, t + dt, p, 0);
-        prev = p;
-        t += dt;
-        dt = next_dt;
+    if (may_cull(cx, cy, cr, n, view)) {
+        std::vector<TRange>& ranges = range_scratch();
+        visible_ranges(degree, poly.coef, *view, ranges);
+        if (!is_whole(ranges)) {
+            for (std::size_t k = 0; k < ranges.size(); ++k) {
+                if (k > 0) {  // each range's first sample counts too (the first range's is the spline's)
+                    if (refiner.budget == 0) return;
+                    --refiner.budget;
+                }
+                const TRange& range = ranges[k];
+                walk_curve(poly, refiner, range.a, range.b, range.a == 0.0 ? first : eval(range.a),
+                           range.b == 1.0 ? last : eval(range.b));
+            }
+            return;
+        }
     }
-    refiner.refine(t, prev, 1.0, last, 0);
+    walk_curve(poly, refiner, 0.0, 1.0, first, last);
 }
 
 }  // namespace
@@ -247,19 +408,19 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
                    double max_spacing_px, std::vector<SplinePoint>& out) {
     check_spline(degree, n);
     if (!(max_spacing_px > 0.0)) max_spacing_px = kDefaultSampleSpacing;
-    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, 0.0}, out);
+    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, 0.0}, nullptr, out);
 }
 
 void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
-                         double max_spacing_px, std::vector<SplinePoint>& out) {
+                         double max_spacing_px, std::vector<SplinePoint>& out, const PixelRect* view) {
     check_spline(degree, n);
     if (!(max_spacing_px > 0.0)) max_spacing_px = kDefaultSampleSpacing;
-    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, kScallopDepth}, out);
+    sample_curve(degree, cx, cy, cr, n, Spacing{max_spacing_px, kScallopDepth}, view, out);
 }
 
 namespace {
 [[noreturn]] void too_many_samples(std::uint32_t node) {
-    fail(kExitData, "node " + std::to_string(node) + ": its splines run far outside the image (over " +
+    fail(kExitData, "node " + std::to_string(node) + ": its splines are far too long for the image (over " +
                         std::to_string(kMaxSamplesPerNode) + " samples)");
 }
 }  // namespace
@@ -317,15 +478,16 @@ bool spline_misses(const Splines& sp, std::uint32_t c0, std::uint32_t c1, const 
 
 }  // namespace
 
-void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, const PixelRect& clip,
+void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px, const PixelRect& view,
                  std::vector<SplinePoint>& out) {
+    detail::check_node(sp, node);
     detail::sample_node_splines(sp, node, sp.node_spline_offset[node], sp.node_spline_offset[node + 1],
-                                max_spacing_px, clip, out);
+                                max_spacing_px, view, view, out);
 }
 
 void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uint32_t first, std::uint32_t last,
-                                 double max_spacing_px, const PixelRect& clip, std::vector<SplinePoint>& out,
-                                 const std::uint8_t* skip) {
+                                 double max_spacing_px, const PixelRect& view, const PixelRect& clip,
+                                 std::vector<SplinePoint>& out, const std::uint8_t* skip) {
     detail::check_node(sp, node);
     if (first > last || first < sp.node_spline_offset[node] || last > sp.node_spline_offset[node + 1])
         fail(kExitData, "node " + std::to_string(node) + ": spline range out of range");
@@ -339,7 +501,7 @@ void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uin
         if (spline_misses(sp, c0, c1, clip)) continue;
         const int n = static_cast<int>(c1 - c0);
         sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
-                            max_spacing_px, out);
+                            max_spacing_px, out, &view);
         if (out.size() > budget) too_many_samples(node);
     }
 }

@@ -44,7 +44,7 @@ void raster_splines(const Splines& sp, std::uint32_t node, std::uint32_t first, 
                     int h, double spacing, RasterScratch& scratch, std::vector<ShapeRun>& out) {
     const PixelRect image{0, 0, w, h};
     scratch.samples.clear();
-    detail::sample_node_splines(sp, node, first, last, spacing, image, scratch.samples);
+    detail::sample_node_splines(sp, node, first, last, spacing, image, image, scratch.samples);
     detail::raster_runs(scratch.samples, image, scratch.rows,
                         [&](int y, int xb, int xe) { out.push_back({y, xb, xe}); });
 }

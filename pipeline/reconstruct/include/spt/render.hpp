@@ -44,17 +44,23 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
 // disc radius R = r + 0.5 as sqrt(8 kScallopDepth R) (never below max_spacing_px), so that the
 // scallops between consecutive discs stay within kScallopDepth px of the swept shape while
 // thick parts of a branch need far fewer discs.
+// With a `view` (the rectangle whose pixels are wanted), the parts of the spline whose discs
+// cannot reach it are left out (halving each knot span down to 1/64 while the widened box of a
+// piece's Bezier control points misses the view), and the rest is sampled part by part; a spline
+// with every control point within 64 px of the view is sampled whole, as without one. Every
+// renderer of an image passes the image as the view, so they all get the same samples.
 inline constexpr double kScallopDepth = 0.125;
 void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
-                         double max_spacing_px, std::vector<SplinePoint>& out);
+                         double max_spacing_px, std::vector<SplinePoint>& out, const PixelRect* view = nullptr);
 
 // All samples of node `node` (its splines in order, by sample_spline_discs), appended to `out`.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
                  std::vector<SplinePoint>& out);
-// Same, but only the splines whose conservative bbox (control points +- max r + 0.5) can
-// reach a pixel of `clip`: the other splines' discs cover nothing inside it.
+// Same for the pixels of `view` (the image, or the domain of a shape moved off it): splines whose
+// conservative bbox (control points +- max r + 0.5) misses it are skipped, and the others are
+// sampled with it as their view.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
-                 const PixelRect& clip, std::vector<SplinePoint>& out);
+                 const PixelRect& view, std::vector<SplinePoint>& out);
 
 // Node shape: pixels of bbox [x0, x0+width) x [y0, y0+height), row-major, 1 = inside.
 // An empty shape has width == height == 0.
