@@ -774,7 +774,10 @@ std::vector<std::uint8_t> read_all(const std::string& path, bool container) {
 }  // namespace
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) { return read_all(path, false); }
-std::vector<std::uint8_t> read_container_bytes(const std::string& path) { return read_all(path, true); }
+std::vector<std::uint8_t> read_container_bytes(const std::string& path) {
+    note_input(path);
+    return read_all(path, true);
+}
 
 
 void snap_control_points(Document& doc) {
@@ -828,7 +831,7 @@ void write_file_atomic(const std::string& path, std::span<const std::uint8_t> by
 }
 
 Document read_container(const std::string& path) {
-    return deserialize(read_container_bytes(path), shown_path(path));
+    return naming_file(path, [&] { return deserialize(read_container_bytes(path), shown_path(path)); });
 }
 
 void write_container(const Document& doc, const std::string& path, int threads) {

@@ -618,6 +618,37 @@ class OutputPaths(Workdir):
         self.assertEqual(open(self.path("t.spt"), "rb").read(), spt)
 
 
+class MemoryLimits(Workdir):
+    """Running out of memory (here: a 100 MB data limit on a 16 Mpixel image) is one line naming
+    the file, exit 74, and no output. It was a bare "out of memory". (Release build only: the
+    sanitizers' shadow memory does not fit such a limit.)"""
+
+    def limited(self, *args):
+        import resource
+        limit = 100 << 20
+
+        def apply():
+            resource.setrlimit(resource.RLIMIT_DATA, (limit, limit))
+        return subprocess.run([os.path.join(BIN, "splinetree"), *map(str, args)], capture_output=True, text=True,
+                              preexec_fn=apply)
+
+    def test_out_of_memory_names_the_file(self):
+        y, x = np.mgrid[0:4000, 0:4000]
+        with open(self.path("big.pgm"), "wb") as f:
+            f.write(b"P5\n4000 4000\n255\n" + ((x // 16 + y // 16) % 256).astype(np.uint8).tobytes())
+        st("tree", self.path("big.pgm"), "--lossless", "-q", "-o", self.path("big.spt"))
+        for args, named in ((["tree", self.path("big.pgm"), "--lossless", "-o", self.path("out.spt")], "big.pgm"),
+                            (["encode", self.path("big.pgm"), "-o", self.path("out.spt")], "big.pgm"),
+                            (["reconstruct", self.path("big.spt"), "--source", "tree", "-o", self.path("out.png")],
+                             "big.spt"),
+                            (["inspect", self.path("big.spt")], "big.spt")):
+            r = self.limited(*args)
+            self.assertEqual(r.returncode, 74, r.stderr)
+            self.assertEqual(r.stderr.count("\n"), 1, r.stderr)
+            self.assertIn(self.path(named) + ": out of memory", r.stderr)
+        self.assertEqual(sorted(os.listdir(self.dir)), ["big.pgm", "big.spt"])
+
+
 class ThreadCount(Workdir):
     def test_thread_count_does_not_change_the_bytes(self):
         src = os.path.join(DATA, "coins.png")

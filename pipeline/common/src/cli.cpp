@@ -64,7 +64,8 @@ Failure current_failure() {
     } catch (const Error& e) {
         return {e.exit_code, e.what()};
     } catch (const std::bad_alloc&) {
-        return {kExitIo, "out of memory"};
+        const std::string input = noted_input();
+        return {kExitIo, (input.empty() ? "" : input + ": ") + "out of memory"};
     } catch (const std::exception& e) {
         return {kExitData, e.what()};
     }

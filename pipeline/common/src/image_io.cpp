@@ -80,8 +80,11 @@ std::mutex& stderr_mutex() {
     return m;
 }
 
-PlaneImage read_image(const std::string& path, const ImageReadOptions& options) {
+namespace {
+
+PlaneImage read_planes(const std::string& path, const ImageReadOptions& options) {
     require_input_file(path);
+    note_input(path);
     RawImage raw;
     {
         const std::lock_guard quiet(stderr_mutex());
@@ -139,10 +142,14 @@ PlaneImage read_image(const std::string& path, const ImageReadOptions& options) 
     return image;
 }
 
-namespace {
 bool colour_planes(const std::vector<std::string>& names) { return names.size() >= 3 && names[0] == "Y"; }
 bool alpha_plane(const std::vector<std::string>& names) { return !names.empty() && names.back() == "A"; }
+
 }  // namespace
+
+PlaneImage read_image(const std::string& path, const ImageReadOptions& options) {
+    return naming_file(path, [&] { return read_planes(path, options); });
+}
 
 bool plane_is_written(const std::vector<std::string>& names, std::size_t i) {
     return i < (colour_planes(names) ? 3u : 1u) || (alpha_plane(names) && i + 1 == names.size());
