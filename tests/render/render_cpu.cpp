@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
         best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
     }
     std::printf("full render on %d thread%s: %.2f ms (best of %d)\n", opt.threads, opt.threads == 1 ? "" : "s", best, reps);
-    // The sampler alone: every spline of every node (no repeated-spline skipping), best of N.
+    // The sampler alone: every spline of every node for the image (no repeated-spline skipping), best of N.
     const spt::Channel& ch = doc.channels[0];
     std::vector<spt::SplinePoint> samples;
     std::size_t count = 0;
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
         count = 0;
         for (std::uint32_t n = 1; ch.has_splines && n < ch.tree.size(); ++n) {
             samples.clear();
-            spt::sample_node(ch.splines, n, spt::kDefaultSampleSpacing, samples);
+            spt::sample_node(ch.splines, n, spt::kDefaultSampleSpacing, spt::PixelRect{0, 0, int(doc.width), int(doc.height)}, samples);
             count += samples.size();
         }
         best_sampling = std::min(best_sampling, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());

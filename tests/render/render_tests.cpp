@@ -613,6 +613,29 @@ TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
     const auto img = render_channel(ch, 32, 32);
     EXPECT_EQ(img, naive_render_channel(ch, 32, 32));
     for (int y = 0; y < 32; ++y) EXPECT_EQ(img[static_cast<std::size_t>(y) * 32 + 16], y >= 7 && y <= 28 ? 100 : 10) << y;
+    // Very long splines (found by review): parts are walked in their own parameter, so the steps
+    // stay far above the precision of t; sampled in t, the walk stalled and drew nothing.
+    for (const int degree : {1, 3}) {
+        ch.splines = {};
+        begin_node(ch.splines);
+        begin_node(ch.splines);
+        std::vector<Cp> line;
+        for (int i = 0; i <= degree; ++i) line.push_back({-1e17f + 2e17f * static_cast<float>(i) / degree, 8, 1});
+        add_spline(ch.splines, degree, line);
+        const auto long_line = render_channel(ch, 32, 32);
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x)
+                ASSERT_EQ(long_line[static_cast<std::size_t>(y) * 32 + x], y >= 7 && y <= 9 ? 100 : 10) << degree << ": " << x << "," << y;
+    }
+    // A degree-1 radius peaks at a knot: a part starting off the knots must still sample it
+    // (found by review: the disc reaching the image at the peak was lost).
+    ch.splines = {};
+    begin_node(ch.splines);
+    begin_node(ch.splines);
+    add_spline(ch.splines, 1, {{-1000, 30, 990}, {-1000, 31, 1000}, {-1000, 32, 990}});
+    std::size_t painted = 0;
+    for (const std::uint16_t v : render_channel(ch, 64, 64)) painted += v == 100;
+    EXPECT_EQ(painted, 63u);
     // Discs larger than the spline's pieces all reach the image: nothing to leave out, and the
     // halving must stop early (halving down to the view's size would take 2^40 pieces here).
     ch.splines = {};

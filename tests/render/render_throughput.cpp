@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
         const double t0 = now_ms();
         for (std::uint32_t n = 1; n < ch.tree.size(); ++n) {
             pts.clear();
-            spt::sample_node(ch.splines, n, 0.5, pts);
+            spt::sample_node(ch.splines, n, 0.5, spt::PixelRect{0, 0, w, h}, pts);
             samples += pts.size();
             for (const auto& p : pts) spans += static_cast<std::size_t>(2.0 * (p.r + 0.5) + 1.0);
             spt::rasterize_node(ch.splines, n, w, h, scratch, mask);

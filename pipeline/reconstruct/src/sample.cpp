@@ -173,10 +173,12 @@ void walk(const Eval& eval, TOf&& t_of, double length, double cap, const SplineP
 // misses the view (with spline_misses' pixel of slack) draws nothing there and is not sampled:
 // a shape moved or stretched far off the image then costs what its visible part costs.
 struct TRange {
-    double a, b;  // parameter interval, a < b
+    int span;
+    double a, b;  // the part [a, b] of knot span `span`, in its local parameter tau
 };
 constexpr int kCullDepth = 6;          // pieces down to 1/64 of a knot span
-constexpr int kMaxCullDepth = 40;      // longer pieces crossing the view's edge, further
+constexpr int kMaxCullDepth = 50;      // longer pieces crossing the view's edge, further (tau stays exact)
+constexpr double kKeepExtent = 16.0;   // a piece this short is kept whole (halving it saves nothing)
 constexpr double kCullMargin = 64.0;   // control points this close to the view: no culling
 
 using Bezier = std::array<SplinePoint, kMaxSplineDegree + 1>;
@@ -200,50 +202,61 @@ PieceBox piece_box(const Bezier& b, int p) {
 bool box_misses(const PieceBox& box, const PixelRect& view) {
     const double R = box.rmax + 0.5;
     if (R < 0.0) return true;
-    return box.xmax + R + 1.0 < view.x0 || box.xmin - R - 1.0 > view.x1 - 1 || box.ymax + R + 1.0 < view.y0 ||
-           box.ymin - R - 1.0 > view.y1 - 1;
+    // The pixel of slack, and the rounding of the Bezier points, which grows with their size.
+    const double magnitude = std::max({std::abs(box.xmin), std::abs(box.xmax), std::abs(box.ymin), std::abs(box.ymax), R});
+    const double reach = R + 1.0 + 1e-13 * magnitude;
+    return box.xmax + reach < view.x0 || box.xmin - reach > view.x1 - 1 || box.ymax + reach < view.y0 ||
+           box.ymin - reach > view.y1 - 1;
 }
 
 bool box_inside(const PieceBox& box, const PixelRect& view) {
     return box.xmin >= view.x0 && box.xmax <= view.x1 - 1 && box.ymin >= view.y0 && box.ymax <= view.y1 - 1;
 }
 
-void keep_range(double a, double b, std::vector<TRange>& out) {
-    if (!out.empty() && out.back().b == a)
+void keep_range(int span, double a, double b, std::vector<TRange>& out) {
+    if (!out.empty() && out.back().span == span && out.back().b == a)
         out.back().b = b;
     else
-        out.push_back({a, b});
+        out.push_back({span, a, b});
 }
 
-// The parts of piece b (parameter [t0, t1]) that may reach the view, by halving (de Casteljau).
-void visible_pieces(const Bezier& b, int p, double t0, double t1, int depth, const PixelRect& view,
-                    std::vector<TRange>& out) {
-    const PieceBox box = piece_box(b, p);
-    if (box_misses(box, view)) return;
-    // Kept once inside the view; halving stops at 1/64 of a span unless the piece is still longer
-    // than the view and than its own discs (a piece kept is sampled whole; discs larger than
-    // the piece may all reach the view, and then halving would find nothing to leave out).
-    const double extent = std::max(box.xmax - box.xmin, box.ymax - box.ymin);
-    const double side = std::max(view.x1 - view.x0, view.y1 - view.y0);
-    const bool small = !(extent > side) || box.rmax + 0.5 >= extent;
-    if (box_inside(box, view) || depth == kMaxCullDepth || (depth >= kCullDepth && small)) {
-        keep_range(t0, t1, out);
-        return;
-    }
-    Bezier left{}, right{}, w = b;
-    auto mid = [](const SplinePoint& u, const SplinePoint& v) {
-        return SplinePoint{0.5 * (u.x + v.x), 0.5 * (u.y + v.y), 0.5 * (u.r + v.r)};
-    };
+// b split at tau (de Casteljau): the parts on [0, tau] and [tau, 1].
+void split_bezier(const Bezier& b, int p, double tau, Bezier& left, Bezier& right) {
+    Bezier w = b;
     left[0] = w[0];
     right[static_cast<std::size_t>(p)] = w[static_cast<std::size_t>(p)];
     for (int level = 1; level <= p; ++level) {
-        for (int i = 0; i + level <= p; ++i) w[static_cast<std::size_t>(i)] = mid(w[static_cast<std::size_t>(i)], w[static_cast<std::size_t>(i) + 1]);
+        for (int i = 0; i + level <= p; ++i) {
+            SplinePoint& u = w[static_cast<std::size_t>(i)];
+            const SplinePoint& v = w[static_cast<std::size_t>(i) + 1];
+            u = {u.x + tau * (v.x - u.x), u.y + tau * (v.y - u.y), u.r + tau * (v.r - u.r)};
+        }
         left[static_cast<std::size_t>(level)] = w[0];
         right[static_cast<std::size_t>(p - level)] = w[static_cast<std::size_t>(p - level)];
     }
+}
+
+// The parts of piece b (tau in [t0, t1] of knot span `span`) that may reach the view, by halving.
+void visible_pieces(const Bezier& b, int p, int span, double t0, double t1, int depth, const PixelRect& view,
+                    std::vector<TRange>& out) {
+    const PieceBox box = piece_box(b, p);
+    if (box_misses(box, view)) return;
+    // Kept once inside the view or short; halving stops at 1/64 of a span unless the piece is
+    // still longer than the view and than its own discs (a piece kept is sampled whole; discs
+    // larger than the piece may all reach the view, and then halving would find nothing to
+    // leave out).
+    const double extent = std::max(box.xmax - box.xmin, box.ymax - box.ymin);
+    const double side = std::max(static_cast<double>(view.x1) - view.x0, static_cast<double>(view.y1) - view.y0);
+    const bool small = !(extent > side) || box.rmax + 0.5 >= extent;
+    if (box_inside(box, view) || !(extent > kKeepExtent) || depth == kMaxCullDepth || (depth >= kCullDepth && small)) {
+        keep_range(span, t0, t1, out);
+        return;
+    }
+    Bezier left{}, right{};
+    split_bezier(b, p, 0.5, left, right);
     const double tm = 0.5 * (t0 + t1);
-    visible_pieces(left, p, t0, tm, depth + 1, view, out);
-    visible_pieces(right, p, tm, t1, depth + 1, view, out);
+    visible_pieces(left, p, span, t0, tm, depth + 1, view, out);
+    visible_pieces(right, p, span, tm, t1, depth + 1, view, out);
 }
 
 // False when the whole spline is to be sampled, as it is in the usual case: every control point
@@ -259,30 +272,56 @@ bool may_cull(const float* cx, const float* cy, const float* cr, int n, const Pi
     return !near;
 }
 
-bool is_whole(const std::vector<TRange>& ranges) {
-    return ranges.size() == 1 && ranges[0].a == 0.0 && ranges[0].b == 1.0;
+bool is_whole(const std::vector<TRange>& ranges, int spans) {
+    return static_cast<int>(ranges.size()) == spans &&
+           std::all_of(ranges.begin(), ranges.end(), [](const TRange& r) { return r.a == 0.0 && r.b == 1.0; });
 }
 
-// The parameter ranges of a spline of degree p (its span polynomials, power basis, tau^0 first)
-// that may reach the view.
+// Span k's polynomial (power basis, tau^0 first: x, y, r at 0, 4, 8) as Bezier control points:
+// b_i = sum_{e <= i} C(i, e) / C(p, e) c_e.
+Bezier span_bezier(int p, const std::array<double, 12>& c) {
+    Bezier b{};
+    for (int i = 0; i <= p; ++i) {
+        double v[3] = {0.0, 0.0, 0.0}, weight = 1.0;  // C(i, e) / C(p, e), from e = 0
+        for (int e = 0; e <= i; ++e) {
+            for (int d = 0; d < 3; ++d) v[d] += weight * c[static_cast<std::size_t>(4 * d + e)];
+            if (e < i) weight = weight * (i - e) / (p - e);
+        }
+        b[static_cast<std::size_t>(i)] = {v[0], v[1], v[2]};
+    }
+    return b;
+}
+
+// The part [a, b] of a Bezier piece as a Bezier of its own (local parameter 0..1, so that steps
+// along it stay far above the precision of t even where the spline is very long).
+Bezier sub_bezier(const Bezier& whole, int p, double a, double b) {
+    Bezier left{}, right{}, rest{};
+    split_bezier(whole, p, b, left, rest);
+    if (a == 0.0) return left;
+    split_bezier(left, p, a / b, rest, right);
+    return right;
+}
+
+// The Bezier piece as a one-span polynomial in power basis: c_e = C(p, e) sum_i (-1)^(e-i) C(e, i) b_i.
+std::array<double, 12> power_of(const Bezier& b, int p) {
+    static constexpr double kBinomial[4][4] = {{1, 0, 0, 0}, {1, 1, 0, 0}, {1, 2, 1, 0}, {1, 3, 3, 1}};
+    std::array<double, 12> c{};
+    for (int e = 0; e <= p; ++e)
+        for (int i = 0; i <= e; ++i) {
+            const double w = kBinomial[p][e] * kBinomial[e][i] * ((e - i) % 2 == 0 ? 1.0 : -1.0);
+            c[static_cast<std::size_t>(e)] += w * b[static_cast<std::size_t>(i)].x;
+            c[static_cast<std::size_t>(4 + e)] += w * b[static_cast<std::size_t>(i)].y;
+            c[static_cast<std::size_t>(8 + e)] += w * b[static_cast<std::size_t>(i)].r;
+        }
+    return c;
+}
+
+// The parts of a spline of degree p (its span polynomials) that may reach the view.
 void visible_ranges(int p, const std::vector<std::array<double, 12>>& coef, const PixelRect& view,
                     std::vector<TRange>& out) {
     out.clear();
-    const int spans = static_cast<int>(coef.size());
-    for (int k = 0; k < spans; ++k) {
-        // Power basis -> Bezier control points: b_i = sum_{e <= i} C(i, e) / C(p, e) c_e.
-        const double* c = coef[static_cast<std::size_t>(k)].data();
-        Bezier b{};
-        for (int i = 0; i <= p; ++i) {
-            double v[3] = {0.0, 0.0, 0.0}, weight = 1.0;  // C(i, e) / C(p, e), from e = 0
-            for (int e = 0; e <= i; ++e) {
-                for (int d = 0; d < 3; ++d) v[d] += weight * c[4 * d + e];
-                if (e < i) weight = weight * (i - e) / (p - e);
-            }
-            b[static_cast<std::size_t>(i)] = {v[0], v[1], v[2]};
-        }
-        visible_pieces(b, p, static_cast<double>(k) / spans, static_cast<double>(k + 1) / spans, 0, view, out);
-    }
+    for (std::size_t k = 0; k < coef.size(); ++k)
+        visible_pieces(span_bezier(p, coef[k]), p, static_cast<int>(k), 0.0, 1.0, 0, view, out);
 }
 
 // Per-thread scratch for the visible ranges (no allocation per spline).
@@ -314,12 +353,13 @@ void sample_segment_in(const float* cx, const float* cy, const float* cr, const 
     if (!may_cull(cx, cy, cr, 2, view)) return sample_segment(a, b, spacing, out);
     std::vector<TRange>& ranges = range_scratch();
     ranges.clear();
-    visible_pieces(Bezier{a, b}, 1, 0.0, 1.0, 0, *view, ranges);
-    if (is_whole(ranges)) return sample_segment(a, b, spacing, out);
-    auto at = [&](double t) {
-        return t == 0.0 ? a : t == 1.0 ? b : SplinePoint{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.r + t * (b.r - a.r)};
-    };
-    for (const TRange& range : ranges) sample_segment(at(range.a), at(range.b), spacing, out);
+    const Bezier whole{a, b};
+    visible_pieces(whole, 1, 0, 0.0, 1.0, 0, *view, ranges);
+    if (is_whole(ranges, 1)) return sample_segment(a, b, spacing, out);
+    for (const TRange& range : ranges) {
+        const Bezier part = sub_bezier(whole, 1, range.a, range.b);
+        sample_segment(range.a == 0.0 ? a : part[0], range.b == 1.0 ? b : part[1], spacing, out);
+    }
 }
 
 // Samples t in [ta, tb] of the curve, from `first` (at ta) to `last` (at tb): steps in t of the
@@ -342,7 +382,7 @@ void walk_curve(const SpanPolys& poly, Refiner<Eval>& refiner, double ta, double
     double v_prev = poly.speed(ta);
     double dt = step_for(first, v_prev);
     for (std::size_t i = 0; i + 1 < kMaxSamplesPerSpline; ++i) {
-        if (!(dt > 0.0) || t + dt >= tb) break;
+        if (!(dt > 0.0) || t + dt >= tb || t + dt == t) break;  // (no progress: the refiner bisects the rest)
         double v2;
         const SplinePoint p = poly.eval_speed2(t + dt, v2);
         const double next_dt = step_for(prev, v_prev);
@@ -382,23 +422,52 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
         out.push_back(last);
         return;
     }
-    Refiner<decltype(eval)> refiner{eval, spacing, out};
     if (may_cull(cx, cy, cr, n, view)) {
         std::vector<TRange>& ranges = range_scratch();
         visible_ranges(degree, poly.coef, *view, ranges);
-        if (!is_whole(ranges)) {
-            for (std::size_t k = 0; k < ranges.size(); ++k) {
-                if (k > 0) {  // each range's first sample counts too (the first range's is the spline's)
-                    if (refiner.budget == 0) return;
-                    --refiner.budget;
-                }
+        if (!is_whole(ranges, spans)) {
+            // Runs of whole spans are walked as before, from knot to knot. A part of a span is
+            // walked as a polynomial of its own, from its own end points (its local parameter
+            // keeps steps far above the precision of t where the spline is very long). All share
+            // the spline's sample budget; every part's first sample counts but the spline's.
+            std::size_t budget = kMaxSamplesPerSpline - 1;
+            thread_local SpanPolys part;
+            const auto whole_span = [&](std::size_t k) { return ranges[k].a == 0.0 && ranges[k].b == 1.0; };
+            for (std::size_t k = 0; k < ranges.size() && budget > 0;) {
                 const TRange& range = ranges[k];
-                walk_curve(poly, refiner, range.a, range.b, range.a == 0.0 ? first : eval(range.a),
-                           range.b == 1.0 ? last : eval(range.b));
+                const std::size_t limit = budget - (k > 0 ? 1 : 0);
+                if (whole_span(k)) {
+                    std::size_t e = k;
+                    while (e + 1 < ranges.size() && whole_span(e + 1) && ranges[e + 1].span == ranges[e].span + 1) ++e;
+                    const double ta = static_cast<double>(range.span) / spans;
+                    const double tb = static_cast<double>(ranges[e].span + 1) / spans;
+                    Refiner<decltype(eval)> refiner{eval, spacing, out};
+                    refiner.budget = limit;
+                    walk_curve(poly, refiner, ta, tb, range.span == 0 ? first : eval(ta),
+                               ranges[e].span + 1 == spans ? last : eval(tb));
+                    budget = refiner.budget;
+                    k = e + 1;
+                    continue;
+                }
+                const Bezier piece = sub_bezier(span_bezier(degree, poly.coef[static_cast<std::size_t>(range.span)]),
+                                                degree, range.a, range.b);
+                part.degree = degree;
+                part.n = degree + 1;
+                part.inv_span = 1.0;
+                part.coef.assign(1, power_of(piece, degree));
+                const bool starts = range.span == 0 && range.a == 0.0, ends = range.span == spans - 1 && range.b == 1.0;
+                auto part_eval = [&](double u) { return part.eval(u); };
+                Refiner<decltype(part_eval)> refiner{part_eval, spacing, out};
+                refiner.budget = limit;
+                walk_curve(part, refiner, 0.0, 1.0, starts ? first : piece[0],
+                           ends ? last : piece[static_cast<std::size_t>(degree)]);
+                budget = refiner.budget;
+                ++k;
             }
             return;
         }
     }
+    Refiner<decltype(eval)> refiner{eval, spacing, out};
     walk_curve(poly, refiner, 0.0, 1.0, first, last);
 }
 
@@ -436,18 +505,6 @@ void detail::check_node(const Splines& sp, std::uint32_t node) {
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];
         if (c0 > c1 || c1 > sp.x.size() || c1 > sp.y.size() || c1 > sp.r.size())
             fail(kExitData, "spline " + std::to_string(s) + ": control-point offsets out of range");
-    }
-}
-
-void sample_node(const Splines& sp, std::uint32_t node, double max_spacing_px,
-                 std::vector<SplinePoint>& out) {
-    detail::check_node(sp, node);
-    for (std::uint32_t s = sp.node_spline_offset[node]; s < sp.node_spline_offset[node + 1]; ++s) {
-        const std::uint32_t c0 = sp.spline_cp_offset[s];
-        const int n = static_cast<int>(sp.spline_cp_offset[s + 1] - c0);
-        sample_spline_discs(sp.degree[s], sp.x.data() + c0, sp.y.data() + c0, sp.r.data() + c0, n,
-                            max_spacing_px, out);
-        if (out.size() > 4 * kMaxSamplesPerNode) too_many_samples(node);
     }
 }
 
@@ -491,10 +548,13 @@ void detail::sample_node_splines(const Splines& sp, std::uint32_t node, std::uin
     detail::check_node(sp, node);
     if (first > last || first < sp.node_spline_offset[node] || last > sp.node_spline_offset[node + 1])
         fail(kExitData, "node " + std::to_string(node) + ": spline range out of range");
-    // Splines reaching the clip but running far past it (damaged or absurd control points) are
-    // refused before their samples exhaust memory: a real node needs a few per pixel of the clip.
-    const std::size_t budget = kMaxSamplesPerNode + 64 * static_cast<std::size_t>(std::max(0, clip.x1 - clip.x0)) *
-                                                         static_cast<std::size_t>(std::max(0, clip.y1 - clip.y0));
+    // Splines that need far more samples in the view than a real node (a few per pixel; damaged
+    // or absurd control points) are refused before their samples exhaust memory. The budget
+    // follows the view, not the clip, so a region or a pixel refuses exactly what the full
+    // render refuses.
+    const auto side = [](int lo, int hi) { return static_cast<std::size_t>(std::max<std::int64_t>(0, std::int64_t{hi} - lo)); };
+    const std::size_t budget =
+        kMaxSamplesPerNode + 64 * std::min<std::size_t>(side(view.x0, view.x1) * side(view.y0, view.y1), std::size_t{1} << 40);
     for (std::uint32_t s = first; s < last; ++s) {
         if (skip != nullptr && skip[s - first] != 0) continue;
         const std::uint32_t c0 = sp.spline_cp_offset[s], c1 = sp.spline_cp_offset[s + 1];

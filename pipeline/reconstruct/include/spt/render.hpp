@@ -53,12 +53,10 @@ inline constexpr double kScallopDepth = 0.125;
 void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
                          double max_spacing_px, std::vector<SplinePoint>& out, const PixelRect* view = nullptr);
 
-// All samples of node `node` (its splines in order, by sample_spline_discs), appended to `out`.
-void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
-                 std::vector<SplinePoint>& out);
-// Same for the pixels of `view` (the image, or the domain of a shape moved off it): splines whose
-// conservative bbox (control points +- max r + 0.5) misses it are skipped, and the others are
-// sampled with it as their view.
+// The samples of node `node` for the pixels of `view` (the image, or the domain of a shape moved
+// off it), its splines in order, appended to `out`: splines whose conservative bbox (control
+// points +- max r + 0.5) misses the view are skipped, and the others are sampled by
+// sample_spline_discs with it as their view.
 void sample_node(const Splines& splines, std::uint32_t node, double max_spacing_px,
                  const PixelRect& view, std::vector<SplinePoint>& out);
 
