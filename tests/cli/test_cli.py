@@ -530,7 +530,14 @@ class ImageFormatLimits(Workdir):
         self.fails(["reconstruct", self.path("tall.spt"), "--source", "tree", "-o", self.path("tall.png")], 64,
                    "png output holds at most 1000000 pixels a side")
         st("reconstruct", self.path("wide.spt"), "--source", "tree", "-o", self.path("wide.png"))
-        self.assertEqual(sorted(os.listdir(self.dir)), ["tall.pgm", "tall.spt", "wide.pgm", "wide.png", "wide.spt"])
+        # OpenImageIO's JPEG 2000 writer reported success on an unreadable file below 32 px a side.
+        with open(self.path("mnist.pgm"), "wb") as f:
+            f.write(b"P5\n28 28\n255\n" + bytes(range(256)) * 3 + bytes(16))
+        st("tree", self.path("mnist.pgm"), "--lossless", "-q", "-o", self.path("mnist.spt"))
+        self.fails(["reconstruct", self.path("mnist.spt"), "--source", "tree", "-o", self.path("mnist.jp2")], 64,
+                   "jpeg2000 output needs at least 32 pixels a side")
+        self.assertEqual(sorted(os.listdir(self.dir)), ["mnist.pgm", "mnist.spt", "tall.pgm", "tall.spt", "wide.pgm",
+                                                        "wide.png", "wide.spt"])
 
     def test_inputs_that_are_not_regular_files(self):
         self.fails(["tree", "-", "-o", self.path("x.spt")], 64, "stdin")

@@ -2,7 +2,6 @@
 // tools return (64 usage, 65 invalid data, 66 missing input, 73 cannot create, 74 I/O).
 #pragma once
 
-#include <mutex>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -29,23 +28,15 @@ struct Error : std::runtime_error {
 inline std::string shown_path(const std::string& path) { return path == "-" ? "<stdin>" : path; }
 
 // The input a failure that names no file is said of: the last container or image a reader
-// opened (the readers note it). A tool that runs out of memory says "FILE: out of memory".
+// opened on this thread (the readers note it; a batch job reads and runs on one thread, and a
+// single command's workers throw to the thread that read its input). A tool that runs out of
+// memory says "FILE: out of memory".
 inline std::string& noted_input_slot() {
-    static std::string shown;
+    thread_local std::string shown;
     return shown;
 }
-inline std::mutex& noted_input_mutex() {
-    static std::mutex m;
-    return m;
-}
-inline void note_input(const std::string& path) {
-    const std::lock_guard lock(noted_input_mutex());
-    noted_input_slot() = shown_path(path);
-}
-inline std::string noted_input() {
-    const std::lock_guard lock(noted_input_mutex());
-    return noted_input_slot();
-}
+inline void note_input(const std::string& path) { noted_input_slot() = shown_path(path); }
+inline const std::string& noted_input() { return noted_input_slot(); }
 
 // Runs `step`; an spt::Error it throws gets `file: ` in front unless its message names the file
 // already (stage errors say what is wrong with the data, the caller knows which file held it).

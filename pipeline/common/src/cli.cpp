@@ -64,8 +64,11 @@ Failure current_failure() {
     } catch (const Error& e) {
         return {e.exit_code, e.what()};
     } catch (const std::bad_alloc&) {
-        const std::string input = noted_input();
-        return {kExitIo, (input.empty() ? "" : input + ": ") + "out of memory"};
+        try {
+            return {kExitIo, noted_input().empty() ? "out of memory" : noted_input() + ": out of memory"};
+        } catch (const std::bad_alloc&) {
+            return {kExitIo, "out of memory"};  // fits a string's own buffer: allocates nothing
+        }
     } catch (const std::exception& e) {
         return {kExitData, e.what()};
     }

@@ -293,10 +293,16 @@ void check_writable(const std::string& writer, const std::string& shown, std::ui
     const bool full = writer == "png" || writer == "tiff" || writer == "openexr";
     const std::string use = " (write .png, .tif or .exr)";
     if (writer == "term" || writer == "null") fail(kExitUsage, shown + ": the " + writer + " writer makes no image file");
+    const std::string size = std::to_string(width) + " x " + std::to_string(height);
     if (std::max(width, height) > max_side(writer))
         fail(kExitUsage, shown + ": " + writer + " output holds at most " + std::to_string(max_side(writer)) +
-                             " pixels a side, and the image is " + std::to_string(width) + " x " +
-                             std::to_string(height) + " (write .tif or .exr)");
+                             " pixels a side, and the image is " + size + " (write .tif or .exr)");
+    // OpenImageIO 2.4's JPEG 2000 writer writes a file without its start marker (unreadable,
+    // reported as success) when a side is below 32.
+    if (writer == "jpeg2000" && std::min(width, height) < 32)
+        fail(kExitUsage, shown + ": jpeg2000 output needs at least 32 pixels a side here (OpenImageIO " +
+                             OIIO_VERSION_STRING + " writes an unreadable file below that), and the image is " + size +
+                             use);
     if (full) return;
     if (from_float) fail(kExitUsage, shown + ": a float image needs .exr (" + writer + " would clip its range)");
     if (has_alpha || channels == 2 || channels == 4)

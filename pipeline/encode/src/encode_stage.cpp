@@ -52,8 +52,10 @@ Document encode_image(const std::string& path, EncodeParams params, int threads,
     const std::string hash = file_content_hash(path);
     t.read_ms = ms_since(start);
     start = clock::now();
-    Document doc = build_tree_document(image, params.tree.params, std::filesystem::path(path).filename().string(), hash,
-                                       threads);
+    Document doc = naming_file(path, [&] {
+        return build_tree_document(image, params.tree.params, std::filesystem::path(path).filename().string(), hash,
+                                   threads);
+    });
     record_read_options(doc, params.tree.read);
     t.tree_ms = ms_since(start);
     start = clock::now();
