@@ -599,13 +599,21 @@ TEST(RenderChannel, TreeOrder) {
 // Straight splines crossing a small image from a million pixels away on either side (valid
 // numbers, absurd geometry): only their parts near the image are sampled, so they render at
 // once (sampled whole, they were refused after 40 M samples).
-TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
-    Channel ch;
+namespace {
+// A root at level 10 and node 1 at level 100, without splines yet (their splines start anew).
+void start_one_node(Channel& ch) {
     ch.has_splines = true;
     ch.tree.parent = {0, 0};
     ch.tree.level = {10, 100};
+    ch.splines = {};
     begin_node(ch.splines);
     begin_node(ch.splines);
+}
+}  // namespace
+
+TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
+    Channel ch;
+    start_one_node(ch);
     for (int k = 0; k < 20; ++k) add_spline(ch.splines, 1, {{-1e6f, 8.0f + k, 1}, {1e6f, 8.0f + k, 1}});
     std::vector<SplinePoint> samples;
     sample_node(ch.splines, 1, kDefaultSampleSpacing, PixelRect{0, 0, 32, 32}, samples);
@@ -616,9 +624,7 @@ TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
     // Very long splines (found by review): parts are walked in their own parameter, so the steps
     // stay far above the precision of t; sampled in t, the walk stalled and drew nothing.
     for (const int degree : {1, 3}) {
-        ch.splines = {};
-        begin_node(ch.splines);
-        begin_node(ch.splines);
+        start_one_node(ch);
         std::vector<Cp> line;
         for (int i = 0; i <= degree; ++i) line.push_back({-1e17f + 2e17f * static_cast<float>(i) / degree, 8, 1});
         add_spline(ch.splines, degree, line);
@@ -629,18 +635,14 @@ TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
     }
     // A degree-1 radius peaks at a knot: a part starting off the knots must still sample it
     // (found by review: the disc reaching the image at the peak was lost).
-    ch.splines = {};
-    begin_node(ch.splines);
-    begin_node(ch.splines);
+    start_one_node(ch);
     add_spline(ch.splines, 1, {{-1000, 30, 990}, {-1000, 31, 1000}, {-1000, 32, 990}});
     std::size_t painted = 0;
     for (const std::uint16_t v : render_channel(ch, 64, 64)) painted += v == 100;
     EXPECT_EQ(painted, 63u);
     // Discs larger than the spline's pieces all reach the image: nothing to leave out, and the
     // halving must stop early (halving down to the view's size would take 2^40 pieces here).
-    ch.splines = {};
-    begin_node(ch.splines);
-    begin_node(ch.splines);
+    start_one_node(ch);
     add_spline(ch.splines, 3, {{-1e30f, 5, 1e30f}, {0, 5e29f, 1e30f}, {3e29f, -1e30f, 1e30f}, {1e30f, 5, 1e30f}});
     EXPECT_EQ(render_channel(ch, 32, 32), std::vector<std::uint16_t>(32 * 32, 100));
 }
@@ -649,11 +651,7 @@ TEST(RenderChannel, SplinesFromFarOffTheImageRenderTheirVisiblePart) {
 // bounded time, not sampled until memory runs out.
 TEST(RenderChannel, NodesWithFarTooManySamplesAreRefused) {
     Channel ch;
-    ch.has_splines = true;
-    ch.tree.parent = {0, 0};
-    ch.tree.level = {10, 100};
-    begin_node(ch.splines);
-    begin_node(ch.splines);
+    start_one_node(ch);
     std::vector<Cp> zigzag;
     for (int i = 0; i < 12000; ++i) zigzag.push_back({i % 2 == 0 ? 0.f : 31.f, i % 2 == 0 ? 0.f : 31.f, 0.5f});
     for (int k = 0; k < 9; ++k) add_spline(ch.splines, 1, zigzag);  // ~530 k samples each
