@@ -395,6 +395,50 @@ void walk_curve(const SpanPolys& poly, Refiner<Eval>& refiner, double ta, double
     refiner.refine(t, prev, tb, last, 0);
 }
 
+// Walks the visible ranges of a curve (its span polynomials `poly`, evaluator `eval`, end points
+// `first` and `last`). Runs of whole spans are walked as before, from knot to knot. A part of a
+// span is walked as a polynomial of its own, from its own end points (its local parameter keeps
+// steps far above the precision of t where the spline is very long). All share the spline's
+// sample budget; every part's first sample counts but the spline's.
+template <class Eval>
+void walk_ranges(const SpanPolys& poly, const Eval& eval, const std::vector<TRange>& ranges, const SplinePoint& first,
+                 const SplinePoint& last, const Spacing& spacing, std::vector<SplinePoint>& out) {
+    const int degree = poly.degree, spans = poly.n - poly.degree;
+    std::size_t budget = kMaxSamplesPerSpline - 1;
+    thread_local SpanPolys part;
+    const auto whole_span = [&](std::size_t k) { return ranges[k].a == 0.0 && ranges[k].b == 1.0; };
+    for (std::size_t k = 0; k < ranges.size() && budget > 0;) {
+        const TRange& range = ranges[k];
+        const std::size_t limit = budget - (k > 0 ? 1 : 0);
+        if (whole_span(k)) {
+            std::size_t e = k;
+            while (e + 1 < ranges.size() && whole_span(e + 1) && ranges[e + 1].span == ranges[e].span + 1) ++e;
+            const double ta = static_cast<double>(range.span) / spans;
+            const double tb = static_cast<double>(ranges[e].span + 1) / spans;
+            Refiner<Eval> refiner{eval, spacing, out};
+            refiner.budget = limit;
+            walk_curve(poly, refiner, ta, tb, range.span == 0 ? first : eval(ta),
+                       ranges[e].span + 1 == spans ? last : eval(tb));
+            budget = refiner.budget;
+            k = e + 1;
+            continue;
+        }
+        const Bezier piece =
+            sub_bezier(span_bezier(degree, poly.coef[static_cast<std::size_t>(range.span)]), degree, range.a, range.b);
+        part.degree = degree;
+        part.n = degree + 1;
+        part.inv_span = 1.0;
+        part.coef.assign(1, power_of(piece, degree));
+        const bool starts = range.span == 0 && range.a == 0.0, ends = range.span == spans - 1 && range.b == 1.0;
+        auto part_eval = [&](double u) { return part.eval(u); };
+        Refiner<decltype(part_eval)> refiner{part_eval, spacing, out};
+        refiner.budget = limit;
+        walk_curve(part, refiner, 0.0, 1.0, starts ? first : piece[0], ends ? last : piece[static_cast<std::size_t>(degree)]);
+        budget = refiner.budget;
+        ++k;
+    }
+}
+
 void sample_curve(int degree, const float* cx, const float* cy, const float* cr, int n, const Spacing& spacing,
                   const PixelRect* view, std::vector<SplinePoint>& out) {
     if (degree == 0) {
@@ -426,44 +470,7 @@ void sample_curve(int degree, const float* cx, const float* cy, const float* cr,
         std::vector<TRange>& ranges = range_scratch();
         visible_ranges(degree, poly.coef, *view, ranges);
         if (!is_whole(ranges, spans)) {
-            // Runs of whole spans are walked as before, from knot to knot. A part of a span is
-            // walked as a polynomial of its own, from its own end points (its local parameter
-            // keeps steps far above the precision of t where the spline is very long). All share
-            // the spline's sample budget; every part's first sample counts but the spline's.
-            std::size_t budget = kMaxSamplesPerSpline - 1;
-            thread_local SpanPolys part;
-            const auto whole_span = [&](std::size_t k) { return ranges[k].a == 0.0 && ranges[k].b == 1.0; };
-            for (std::size_t k = 0; k < ranges.size() && budget > 0;) {
-                const TRange& range = ranges[k];
-                const std::size_t limit = budget - (k > 0 ? 1 : 0);
-                if (whole_span(k)) {
-                    std::size_t e = k;
-                    while (e + 1 < ranges.size() && whole_span(e + 1) && ranges[e + 1].span == ranges[e].span + 1) ++e;
-                    const double ta = static_cast<double>(range.span) / spans;
-                    const double tb = static_cast<double>(ranges[e].span + 1) / spans;
-                    Refiner<decltype(eval)> refiner{eval, spacing, out};
-                    refiner.budget = limit;
-                    walk_curve(poly, refiner, ta, tb, range.span == 0 ? first : eval(ta),
-                               ranges[e].span + 1 == spans ? last : eval(tb));
-                    budget = refiner.budget;
-                    k = e + 1;
-                    continue;
-                }
-                const Bezier piece = sub_bezier(span_bezier(degree, poly.coef[static_cast<std::size_t>(range.span)]),
-                                                degree, range.a, range.b);
-                part.degree = degree;
-                part.n = degree + 1;
-                part.inv_span = 1.0;
-                part.coef.assign(1, power_of(piece, degree));
-                const bool starts = range.span == 0 && range.a == 0.0, ends = range.span == spans - 1 && range.b == 1.0;
-                auto part_eval = [&](double u) { return part.eval(u); };
-                Refiner<decltype(part_eval)> refiner{part_eval, spacing, out};
-                refiner.budget = limit;
-                walk_curve(part, refiner, 0.0, 1.0, starts ? first : piece[0],
-                           ends ? last : piece[static_cast<std::size_t>(degree)]);
-                budget = refiner.budget;
-                ++k;
-            }
+            walk_ranges(poly, eval, ranges, first, last, spacing, out);
             return;
         }
     }
