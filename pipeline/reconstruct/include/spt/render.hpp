@@ -45,10 +45,10 @@ void sample_spline(int degree, const float* cx, const float* cy, const float* cr
 // scallops between consecutive discs stay within kScallopDepth px of the swept shape while
 // thick parts of a branch need far fewer discs.
 // With a `view` (the rectangle whose pixels are wanted), the parts of the spline whose discs
-// cannot reach it are left out (halving each knot span down to 1/64 while the widened box of a
-// piece's Bezier control points misses the view), and the rest is sampled part by part; a spline
-// with every control point within 64 px of the view is sampled whole, as without one. Every
-// renderer of an image passes the image as the view, so they all get the same samples.
+// cannot reach it are left out (each knot span halved while the widened box of a piece's Bezier
+// control points misses the view), and the rest is sampled part by part; a spline with every
+// control point within 64 px of the view is sampled whole, as without one. Every renderer of an
+// image passes the image as the view, so they all get the same samples.
 inline constexpr double kScallopDepth = 0.125;
 void sample_spline_discs(int degree, const float* cx, const float* cy, const float* cr, int n,
                          double max_spacing_px, std::vector<SplinePoint>& out, const PixelRect* view = nullptr);
