@@ -19,6 +19,7 @@
 #include <zstd.h>
 
 #include "spt/cp_codec.hpp"
+#include "shared_splines.hpp"
 #include "spt/errors.hpp"
 #include "zstd_frame.hpp"
 
@@ -28,13 +29,17 @@ namespace {
 constexpr std::uint8_t kSignature[8] = {0x89, 'S', 'P', 'T', '\r', '\n', 0x1a, '\n'};
 constexpr std::uint32_t kFlagZstd = 1;
 constexpr std::uint32_t kKnownFlags = kFlagZstd;
-constexpr std::uint64_t kKnownFeatures = 0;  // format 1.0 defines no required features
+// Required-feature bits (SPEC.md 2.1). Bit 0 (format 1.1): packed SPLN chunks of form 2.
+constexpr std::uint64_t kFeatureSharedSplines = 1;
+constexpr std::uint64_t kKnownFeatures = kFeatureSharedSplines;
 // zstd level of chunk payloads: fast for intermediate files, stronger for archival (packed) ones.
 constexpr int kChunkZstdLevelWork = 3, kChunkZstdLevelPacked = 9;
 constexpr std::uint64_t kMaxRawLength = std::uint64_t{1} << 32;
 constexpr int kMaxDegree = 3;
 constexpr std::uint8_t kTreeHasPixelMap = 1;
-constexpr std::uint8_t kSplineFormFloat = 0, kSplineFormPacked = 1;
+// SPLN forms: float control points (work files); packed (format 1.0); packed with per-spline
+// counts and references to identical parent splines (format 1.1, what writers write).
+constexpr std::uint8_t kSplineFormFloat = 0, kSplineFormPacked = 1, kSplineFormShared = 2;
 
 // ---------------------------------------------------------------- little-endian writer
 
@@ -61,6 +66,10 @@ struct Writer {
         }
     }
     void put_bytes(std::span<const std::uint8_t> b) { out.insert(out.end(), b.begin(), b.end()); }
+    void put_varint(std::uint64_t v) {  // LEB128
+        for (; v >= 0x80; v >>= 7) out.push_back(static_cast<std::uint8_t>(v | 0x80));
+        out.push_back(static_cast<std::uint8_t>(v));
+    }
 };
 
 // ---------------------------------------------------------------- bounds-checked reader
@@ -101,6 +110,18 @@ struct Reader {
         auto s = data.subspan(pos, static_cast<std::size_t>(n));
         pos += static_cast<std::size_t>(n);
         return s;
+    }
+    // A LEB128 varint of at most 32 bits (`what` names it in errors).
+    std::uint32_t get_varint32(const char* what) {
+        std::uint64_t v = 0;
+        for (int shift = 0;; shift += 7) {
+            if (shift > 28) bad(std::string(what) + ": varint longer than 5 bytes");
+            const std::uint8_t b = get<std::uint8_t>();
+            v |= std::uint64_t{b & 0x7fu} << shift;
+            if (!(b & 0x80)) break;
+        }
+        if (v > std::numeric_limits<std::uint32_t>::max()) bad(std::string(what) + ": varint exceeds 32 bits");
+        return static_cast<std::uint32_t>(v);
     }
     void expect_end() const {
         if (pos != data.size()) bad(std::to_string(remaining()) + " trailing bytes in the payload");
@@ -393,7 +414,9 @@ std::vector<std::uint8_t> serialize(const Document& doc, int threads) {
     Reader check;  // only used for its error prefix
     check.ctx = "serialize: META";
     check_document_header(doc, check);
-    std::vector<std::uint8_t> out = make_header(kFormatMajor, kFormatMinor, 0);
+    const bool shared_splines =
+        doc.packed && std::any_of(doc.channels.begin(), doc.channels.end(), [](const Channel& c) { return c.has_splines; });
+    std::vector<std::uint8_t> out = make_header(kFormatMajor, kFormatMinor, shared_splines ? kFeatureSharedSplines : 0);
     const int level = doc.packed ? kChunkZstdLevelPacked : kChunkZstdLevelWork;
 
     const std::string meta = container_meta_json(doc).dump();
@@ -457,11 +480,11 @@ std::vector<std::uint8_t> serialize(const Document& doc, int threads) {
             w.put(static_cast<std::uint32_t>(t.size()));
             w.put(static_cast<std::uint32_t>(s.degree.size()));
             w.put(static_cast<std::uint32_t>(s.x.size()));
-            w.put(doc.packed ? kSplineFormPacked : kSplineFormFloat);
+            w.put(doc.packed ? kSplineFormShared : kSplineFormFloat);
             w.put_array(s.node_spline_offset);
-            w.put_array(s.degree);
-            w.put_array(s.spline_cp_offset);
             if (!doc.packed) {
+                w.put_array(s.degree);
+                w.put_array(s.spline_cp_offset);
                 w.put_array(s.x);
                 w.put_array(s.y);
                 w.put_array(s.r);
@@ -474,7 +497,21 @@ std::vector<std::uint8_t> serialize(const Document& doc, int threads) {
                         if (!(std::fabs(v) <= kCpMaxAbs)) check.bad("control point " + std::to_string(i) + " is outside the quantization range");
                         q[3 * i + c] = static_cast<std::int32_t>(v);
                     }
-                const CpEncoded enc = encode_cp_best(q, threads);
+                // Form 2: a reference per spline, then degree and control-point count of the
+                // stored ones, then their control points (SPEC.md 5.5).
+                const std::vector<std::uint32_t> source = detail::shared_spline_sources(t.parent, s, q);
+                for (const std::uint32_t v : source) w.put_varint(v);
+                std::vector<std::int32_t> stored;
+                stored.reserve(q.size());
+                for (std::size_t i = 0; i < source.size(); ++i)
+                    if (source[i] == 0) w.put(s.degree[i]);
+                for (std::size_t i = 0; i < source.size(); ++i)
+                    if (source[i] == 0) {
+                        w.put_varint(s.spline_cp_offset[i + 1] - s.spline_cp_offset[i]);
+                        stored.insert(stored.end(), q.begin() + 3 * std::ptrdiff_t(s.spline_cp_offset[i]),
+                                      q.begin() + 3 * std::ptrdiff_t(s.spline_cp_offset[i + 1]));
+                    }
+                const CpEncoded enc = encode_cp_best(stored, threads);
                 w.put(static_cast<std::uint8_t>(enc.coder));
                 w.put(static_cast<std::uint64_t>(enc.bytes.size()));
                 w.put_bytes(enc.bytes);
@@ -581,8 +618,55 @@ void parse_meta(Document& doc, std::span<const std::uint8_t> payload, Reader& r)
 
 }  // namespace
 
+namespace {
+
+// Form 2's spline table (SPEC.md 5.5): per spline a reference (0: stored, 1 + j: spline j of the
+// node's parent), then the degree and control-point count of each stored spline. Fills the
+// channel's degree and spline_cp_offset (a reference takes its source's) and `source`.
+void read_spline_sources(Channel& ch, std::uint32_t count, Reader& r, std::vector<std::uint32_t>& source) {
+    Splines& s = ch.splines;
+    const std::size_t n = ch.tree.size();
+    check_offsets(s.node_spline_offset, n + 1, count, "node_spline_offset", r);
+    if (count > r.remaining()) r.bad("spline count exceeds the payload");
+    source.resize(count);
+    std::size_t stored = 0;
+    for (std::uint32_t& v : source) {
+        v = r.get_varint32("spline reference");
+        stored += v == 0;
+    }
+    const std::vector<std::uint8_t> degree = r.get_array<std::uint8_t>(stored);
+    s.degree.resize(count);
+    s.spline_cp_offset.assign(std::size_t{count} + 1, 0);
+    std::size_t next = 0;
+    std::uint64_t total = 0;
+    for (std::size_t node = 0; node < n; ++node) {
+        const std::uint32_t parent = ch.tree.parent[node];
+        const std::uint32_t first = s.node_spline_offset[parent], held = s.node_spline_offset[parent + 1] - first;
+        for (std::uint32_t i = s.node_spline_offset[node]; i < s.node_spline_offset[node + 1]; ++i) {
+            std::uint32_t m = 0;
+            if (source[i] == 0) {
+                s.degree[i] = degree[next++];
+                m = r.get_varint32("control-point count");
+            } else {
+                if (node == 0) r.bad("spline " + std::to_string(i) + " of the root refers to a parent spline");
+                if (source[i] > held)
+                    r.bad("spline " + std::to_string(i) + " refers to spline " + std::to_string(source[i] - 1) + " of node " +
+                          std::to_string(parent) + ", which has " + std::to_string(held));
+                const std::uint32_t j = first + source[i] - 1;  // before i: parents come first
+                s.degree[i] = s.degree[j];
+                m = s.spline_cp_offset[j + 1] - s.spline_cp_offset[j];
+            }
+            total += m;
+            if (total > std::numeric_limits<std::uint32_t>::max()) r.bad("more than 2^32 - 1 control points");
+            s.spline_cp_offset[i + 1] = static_cast<std::uint32_t>(total);
+        }
+    }
+}
+
+}  // namespace
+
 Document deserialize(std::span<const std::uint8_t> bytes, const std::string& name) {
-    read_header(bytes, name);
+    const std::uint64_t features = read_header(bytes, name).required_features;
     Document doc;
     bool have_meta = false, have_edit = false;
     std::vector<bool> have_tree, have_attr;
@@ -687,36 +771,74 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
             const std::uint32_t count = r.get<std::uint32_t>();
             const std::uint32_t cps = r.get<std::uint32_t>();
             const std::uint8_t form = r.get<std::uint8_t>();
-            if (form != (doc.packed ? kSplineFormPacked : kSplineFormFloat))
+            const bool packed_form = form == kSplineFormPacked || form == kSplineFormShared;
+            if (form > kSplineFormShared || packed_form != doc.packed)
                 r.bad("control-point form " + std::to_string(form) + " does not match META packed=" + (doc.packed ? "true" : "false"));
+            if (form == kSplineFormShared && !(features & kFeatureSharedSplines))
+                r.bad("control-point form 2 in a file without required feature bit 0");
             s.node_spline_offset = r.get_array<std::uint32_t>(std::uint64_t{n} + 1);
-            s.degree = r.get_array<std::uint8_t>(count);
-            s.spline_cp_offset = r.get_array<std::uint32_t>(std::uint64_t{count} + 1);
+            std::vector<std::uint32_t> source;  // form 2: per spline, 0 (stored) or 1 + index in the parent
+            if (form == kSplineFormShared) {
+                read_spline_sources(ch, count, r, source);
+            } else {
+                s.degree = r.get_array<std::uint8_t>(count);
+                s.spline_cp_offset = r.get_array<std::uint32_t>(std::uint64_t{count} + 1);
+            }
             if (form == kSplineFormFloat) {
                 s.x = r.get_array<float>(cps);
                 s.y = r.get_array<float>(cps);
                 s.r = r.get_array<float>(cps);
             } else {
+                if (form == kSplineFormShared && s.spline_cp_offset.back() != cps)
+                    r.bad("the splines hold " + std::to_string(s.spline_cp_offset.back()) + " control points, the chunk says " +
+                          std::to_string(cps));
+                // The stored (not referenced) control points.
+                std::uint64_t stored = cps;
+                if (form == kSplineFormShared) {
+                    stored = 0;
+                    for (std::size_t i = 0; i < count; ++i)
+                        if (source[i] == 0) stored += s.spline_cp_offset[i + 1] - s.spline_cp_offset[i];
+                }
                 const std::uint8_t coder = r.get<std::uint8_t>();
                 if (coder > static_cast<std::uint8_t>(CpCoder::DracoQuantized)) r.bad("unknown control-point coder " + std::to_string(coder));
                 const std::uint64_t len = r.get<std::uint64_t>();
                 const auto coded = r.get_bytes(len);
                 // At least one byte of coded data per three triples: bounds the decode allocation.
-                if (cps > 0 && coded.empty()) r.bad("no coded control points");
-                if (std::uint64_t{cps} > std::uint64_t{coded.size()} * 4096) r.bad("control-point count is implausible for the coded size");
+                if (stored > 0 && coded.empty()) r.bad("no coded control points");
+                if (stored > std::uint64_t{coded.size()} * 4096) r.bad("control-point count is implausible for the coded size");
                 std::vector<std::int32_t> q;
                 try {
-                    q = decode_cp(static_cast<CpCoder>(coder), coded, cps);
+                    q = decode_cp(static_cast<CpCoder>(coder), coded, static_cast<std::size_t>(stored));
                 } catch (const Error& e) {
                     r.bad(e.what());
                 }
+                // The same plausibility bound on the expansion, per coded byte or reference.
+                if (std::uint64_t{cps} > (std::uint64_t{coded.size()} + count) * 4096)
+                    r.bad("control-point count is implausible for the coded size and the spline count");
                 s.x.resize(cps);
                 s.y.resize(cps);
                 s.r.resize(cps);
-                for (std::size_t i = 0; i < cps; ++i) {
-                    s.x[i] = static_cast<float>(q[3 * i] * doc.quant_step);
-                    s.y[i] = static_cast<float>(q[3 * i + 1] * doc.quant_step);
-                    s.r[i] = static_cast<float>(q[3 * i + 2] * doc.quant_step);
+                const auto put = [&](std::size_t to, std::size_t from) {
+                    s.x[to] = static_cast<float>(q[3 * from] * doc.quant_step);
+                    s.y[to] = static_cast<float>(q[3 * from + 1] * doc.quant_step);
+                    s.r[to] = static_cast<float>(q[3 * from + 2] * doc.quant_step);
+                };
+                if (form == kSplineFormPacked) {
+                    for (std::size_t i = 0; i < cps; ++i) put(i, i);
+                } else {
+                    std::size_t next = 0;  // the next stored triple
+                    for (std::uint32_t node = 0; node < n; ++node)
+                        for (std::uint32_t i = s.node_spline_offset[node]; i < s.node_spline_offset[node + 1]; ++i) {
+                            const std::uint32_t at = s.spline_cp_offset[i], m = s.spline_cp_offset[i + 1] - at;
+                            if (source[i] == 0) {
+                                for (std::uint32_t k = 0; k < m; ++k) put(at + k, next++);
+                            } else {  // the parent's spline, already in place (parents come first)
+                                const std::uint32_t from = s.spline_cp_offset[s.node_spline_offset[ch.tree.parent[node]] + source[i] - 1];
+                                std::copy_n(s.x.begin() + from, m, s.x.begin() + at);
+                                std::copy_n(s.y.begin() + from, m, s.y.begin() + at);
+                                std::copy_n(s.r.begin() + from, m, s.r.begin() + at);
+                            }
+                        }
                 }
             }
             r.expect_end();

@@ -3,6 +3,7 @@ set(SPT_GOLDEN_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../golden)
 add_executable(format_tests container_tests.cpp cp_codec_tests.cpp golden_tests.cpp)
 target_link_libraries(format_tests PRIVATE spt_format GTest::gtest_main)
 target_compile_definitions(format_tests PRIVATE SPT_GOLDEN_DIR="${SPT_GOLDEN_DIR}")
+target_include_directories(format_tests PRIVATE ${CMAKE_SOURCE_DIR}/format/src)  # the writer's spline sharing
 gtest_discover_tests(format_tests DISCOVERY_TIMEOUT 60)
 
 # Writes tests/golden/*.spt (run by hand when a new format version adds golden files).
@@ -14,7 +15,8 @@ if(TARGET splinetree-inspect)
            COMMAND ${SPLINETREE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validate_inspect.py
                    $<TARGET_FILE:splinetree-inspect> ${CMAKE_CURRENT_SOURCE_DIR}/../../schemas
                    ${SPT_GOLDEN_DIR}/v1.0-full.spt ${SPT_GOLDEN_DIR}/v1.0-packed.spt
-                   ${SPT_GOLDEN_DIR}/v1.0-minimal.spt ${SPT_GOLDEN_DIR}/v1.3-future-ancillary.spt)
+                   ${SPT_GOLDEN_DIR}/v1.0-minimal.spt ${SPT_GOLDEN_DIR}/v1.3-future-ancillary.spt
+                   ${SPT_GOLDEN_DIR}/v1.1-shared.spt)
 endif()
 
 # libFuzzer runs of the container reader (tools/fuzz), ~20 s each, only with SPLINETREE_FUZZ.

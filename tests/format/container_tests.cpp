@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
+#include <functional>
 #include <random>
 #include <filesystem>
 #include <fstream>
@@ -11,7 +13,9 @@
 #include <gtest/gtest.h>
 #include <zstd.h>
 
+#include "shared_splines.hpp"
 #include "spt/container.hpp"
+#include "spt/cp_codec.hpp"
 #include "spt/json_read.hpp"
 #include "spt/errors.hpp"
 #include "spt/staged_file.hpp"
@@ -84,7 +88,7 @@ TEST(Container, ChunkTableAndLayout) {
     const auto bytes = serialize(test::make_full_document());
     const ContainerInfo info = list_chunks(bytes, "full.spt");
     EXPECT_EQ(info.major, 1);
-    EXPECT_EQ(info.minor, 0);
+    EXPECT_EQ(info.minor, 1);
     EXPECT_EQ(info.required_features, 0u);
     std::vector<std::string> types;
     for (const auto& c : info.chunks) types.push_back(c.type);
@@ -566,6 +570,155 @@ TEST(Container, LargeDocumentRoundTripAndThroughput) {
             std::printf("[large]   %s stored %llu raw %llu\n", c.type.c_str(), static_cast<unsigned long long>(c.stored_length),
                         static_cast<unsigned long long>(c.raw_length));
     }
+}
+
+}  // namespace
+}  // namespace spt
+
+// ---------------------------------------------------------------- shared splines (format 1.1)
+
+namespace spt {
+namespace {
+
+std::vector<std::int32_t> on_grid(const Splines& s, double step) {
+    std::vector<std::int32_t> q;
+    for (std::size_t i = 0; i < s.x.size(); ++i)
+        for (const float v : {s.x[i], s.y[i], s.r[i]}) q.push_back(static_cast<std::int32_t>(std::lround(v / step)));
+    return q;
+}
+
+TEST(SharedSplines, EveryCopyOfAParentSplineIsFound) {
+    const Document d = test::make_shared_document();
+    const Splines& s = d.channels[0].splines;
+    const std::vector<std::uint32_t> expected(std::begin(test::kSharedSources), std::end(test::kSharedSources));
+    EXPECT_EQ(detail::shared_spline_sources(d.channels[0].tree.parent, s, on_grid(s, d.quant_step)), expected);
+}
+
+TEST(SharedSplines, PackedFilesStoreCopiesOnceAndReadThemBack) {
+    const Document d = test::make_shared_document();
+    const auto bytes = serialize(d);
+    expect_same(d, deserialize(bytes, "s"));
+    const ContainerInfo info = list_chunks(bytes, "s");
+    EXPECT_EQ(info.minor, 1);
+    EXPECT_EQ(info.required_features, 1u);
+    // Work files keep form 0 and need no feature.
+    Document work = d;
+    work.packed = false;
+    const auto work_bytes = serialize(work);
+    EXPECT_EQ(list_chunks(work_bytes, "w").required_features, 0u);
+    expect_same(work, deserialize(work_bytes, "w"));
+    // On camera-like data a third or more of the splines are copies; here the file shrinks too.
+    Document distinct = d;
+    Splines& s = distinct.channels[0].splines;
+    for (std::size_t i = 0; i < s.x.size(); ++i) s.x[i] += static_cast<float>(i) * 0.125f;
+    EXPECT_LT(serialize(d).size(), serialize(distinct).size());
+}
+
+// The form-2 SPLN payload of make_shared_document, field by field (SPEC.md 5.5), for crafting.
+struct FormTwo {
+    std::uint32_t splines = 0, cps = 0;
+    std::vector<std::uint32_t> node_offset, source, count;
+    std::vector<std::uint8_t> degree;
+    std::vector<std::int32_t> stored;
+    std::vector<std::uint8_t> source_bytes;  // the varints of `source`, unless replaced
+
+    explicit FormTwo(const Document& d) {
+        const Splines& s = d.channels[0].splines;
+        splines = static_cast<std::uint32_t>(s.degree.size());
+        cps = static_cast<std::uint32_t>(s.x.size());
+        node_offset = s.node_spline_offset;
+        source.assign(std::begin(test::kSharedSources), std::end(test::kSharedSources));
+        const std::vector<std::int32_t> q = on_grid(s, d.quant_step);
+        for (std::size_t i = 0; i < splines; ++i) {
+            if (source[i] != 0) continue;
+            degree.push_back(s.degree[i]);
+            count.push_back(s.spline_cp_offset[i + 1] - s.spline_cp_offset[i]);
+            stored.insert(stored.end(), q.begin() + 3 * s.spline_cp_offset[i], q.begin() + 3 * s.spline_cp_offset[i + 1]);
+        }
+    }
+    static void varint(std::vector<std::uint8_t>& out, std::uint64_t v) {
+        for (; v >= 0x80; v >>= 7) out.push_back(static_cast<std::uint8_t>(v | 0x80));
+        out.push_back(static_cast<std::uint8_t>(v));
+    }
+    template <class T>
+    static void put(std::vector<std::uint8_t>& out, T v) {
+        for (std::size_t i = 0; i < sizeof(T); ++i) out.push_back(static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (8 * i)));
+    }
+    std::vector<std::uint8_t> payload() const {
+        std::vector<std::uint8_t> out;
+        put<std::uint32_t>(out, 0);  // channel
+        put<std::uint32_t>(out, static_cast<std::uint32_t>(node_offset.size() - 1));
+        put(out, splines);
+        put(out, cps);
+        put<std::uint8_t>(out, 2);
+        for (const std::uint32_t v : node_offset) put(out, v);
+        if (source_bytes.empty())
+            for (const std::uint32_t v : source) varint(out, v);
+        else
+            out.insert(out.end(), source_bytes.begin(), source_bytes.end());
+        out.insert(out.end(), degree.begin(), degree.end());
+        for (const std::uint32_t v : count) varint(out, v);
+        const std::vector<std::uint8_t> coded = encode_cp_delta_zstd(stored);
+        put<std::uint8_t>(out, 0);  // delta+zstd
+        put<std::uint64_t>(out, coded.size());
+        out.insert(out.end(), coded.begin(), coded.end());
+        return out;
+    }
+};
+
+struct CraftedShared : ::testing::Test {
+    Document doc = test::make_shared_document();
+    std::vector<std::uint8_t> file = serialize(doc);
+    ContainerInfo info = list_chunks(file, "s");
+
+    // The file with its SPLN chunk replaced by `spln` (stored raw) and the header's features.
+    std::vector<std::uint8_t> with_spln(const FormTwo& spln, std::uint64_t features = 1) const {
+        std::vector<std::uint8_t> out = make_header(1, 1, features);
+        for (const ChunkInfo& c : info.chunks) {
+            if (c.type == "SPLN") {
+                const std::vector<std::uint8_t> p = spln.payload();
+                append_chunk(out, "SPLN", 0, p, p.size());
+            } else {
+                const auto b = chunk_bytes(file, c);
+                out.insert(out.end(), b.begin(), b.end());
+            }
+        }
+        return out;
+    }
+};
+
+TEST_F(CraftedShared, TheSpecifiedLayoutReads) { expect_same(doc, deserialize(with_spln(FormTwo(doc)), "s")); }
+
+TEST_F(CraftedShared, BadReferencesAndCountsAreRefused) {
+    struct Case {
+        std::function<void(FormTwo&)> damage;
+        std::string message;
+    };
+    const std::vector<Case> cases = {
+        {[](FormTwo& f) { f.source[0] = 1; }, "s: SPLN: spline 0 of the root refers to a parent spline"},
+        {[](FormTwo& f) { f.source[5] = 3; }, "s: SPLN: spline 5 refers to spline 2 of node 0, which has 2"},
+        {[](FormTwo& f) { ++f.cps; }, "s: SPLN: the splines hold 30 control points, the chunk says 31"},
+        {[](FormTwo& f) {
+             f.source_bytes = {0x80, 0x80, 0x80, 0x80, 0x80, 0x00};
+             f.source.erase(f.source.begin());
+         },
+         "s: SPLN: spline reference: varint longer than 5 bytes"},
+        {[](FormTwo& f) {
+             f.source_bytes = {0xff, 0xff, 0xff, 0xff, 0x7f};
+             f.source.erase(f.source.begin());
+         },
+         "s: SPLN: spline reference: varint exceeds 32 bits"},
+        {[](FormTwo& f) { f.count.pop_back(); }, "s: SPLN: "},
+        {[](FormTwo& f) { f.node_offset[2] = 1; }, "s: SPLN: node_spline_offset: decreases at 2"},
+    };
+    for (const Case& c : cases) {
+        FormTwo f(doc);
+        c.damage(f);
+        const auto msg = expect_data_error(with_spln(f), "s");
+        EXPECT_NE(msg.find(c.message), std::string::npos) << msg;
+    }
+    const auto msg = expect_data_error(with_spln(FormTwo(doc), 0), "s");
+    EXPECT_NE(msg.find("s: SPLN: control-point form 2 in a file without required feature bit 0"), std::string::npos) << msg;
 }
 
 }  // namespace

@@ -165,7 +165,7 @@ TEST(CpCodec, VersionsForProvenance) {
     const auto j = codec_versions();
     EXPECT_EQ(j.at("draco"), "1.5.5");
     EXPECT_FALSE(j.at("zstd").get<std::string>().empty());
-    EXPECT_EQ(j.at("format"), "1.0");
+    EXPECT_EQ(j.at("format"), "1.1");
     std::printf("[versions] %s\n", j.dump().c_str());
 }
 

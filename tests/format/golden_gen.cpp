@@ -1,4 +1,5 @@
-// Writes the golden files of the current format version into DIR (tests/golden/).
+// Writes the golden files of the current format version into DIR (tests/golden/), and the
+// hand-made variants (files already in tests/golden/ are kept: copy only the new ones).
 #include <cstdio>
 #include <string>
 
@@ -12,9 +13,8 @@ int main(int argc, char** argv) {
     }
     const std::string dir = argv[1];
     try {
-        spt::write_container(spt::test::make_full_document(), dir + "/v1.0-full.spt");
-        spt::write_container(spt::test::make_packed_document(), dir + "/v1.0-packed.spt");
-        spt::write_container(spt::test::make_minimal_document(), dir + "/v1.0-minimal.spt");
+        // Format 1.1 (the v1.0-* files were written by the 1.0 writer and stay as they are).
+        spt::write_container(spt::test::make_shared_document(), dir + "/v1.1-shared.spt");
         // Hand-made variants: a newer minor with an unknown ancillary chunk, a newer major, and
         // an unknown critical chunk.
         const auto minimal = spt::serialize(spt::test::make_minimal_document());

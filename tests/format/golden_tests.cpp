@@ -22,6 +22,7 @@ void check_golden(const std::string& file, const Document& expected) {
 TEST(Golden, V1_0_Full) { check_golden("v1.0-full.spt", test::make_full_document()); }
 TEST(Golden, V1_0_Packed) { check_golden("v1.0-packed.spt", test::make_packed_document()); }
 TEST(Golden, V1_0_Minimal) { check_golden("v1.0-minimal.spt", test::make_minimal_document()); }
+TEST(Golden, V1_1_Shared) { check_golden("v1.1-shared.spt", test::make_shared_document()); }
 // A 1.3 file with an unknown ancillary chunk: what a newer minor writer may produce.
 TEST(Golden, V1_3_FutureAncillary) { check_golden("v1.3-future-ancillary.spt", test::make_minimal_document()); }
 

@@ -1,8 +1,11 @@
 // Documents with every field filled, shared by the container tests and the golden-file
-// generator (the golden files in tests/golden/ are these documents, written by format 1.0).
+// generator (the golden files in tests/golden/ are these documents: v1.0-* written by format
+// 1.0, v1.1-* by format 1.1).
 #pragma once
 
 #include <gtest/gtest.h>
+
+#include <array>
 
 #include "spt/document.hpp"
 
@@ -89,6 +92,45 @@ inline Document make_packed_document() {
     d.channels.push_back(std::move(ch));
     d.packed = true;
     d.lossless = false;
+    d.quant_step = 0.125;
+    return d;
+}
+
+// A packed document whose nodes hold copies of their parents' splines (format 1.1 stores them
+// as references). Tree as make_channel: 0 -> 1 -> 3, 0 -> 2 -> 4. Splines, in node order:
+//   node 0: A, B      node 1: A, C, D      node 2: B, B      node 3: C, A, E      node 4: A
+// D has B's control points but degree 1 (not a copy); node 4's A is its grandparent's only.
+inline constexpr std::uint32_t kSharedSources[] = {0, 0, 1, 0, 0, 2, 2, 2, 1, 0, 0};
+inline Document make_shared_document() {
+    Document d;
+    d.width = 6;
+    d.height = 4;
+    d.color_model = "gray";
+    d.meta = {{"pack", {{"quant_step", 0.125}}}};
+    Channel ch = make_channel("gray", TreeKind::Max, 8, false, false, false, 1.f);
+    using Points = std::vector<std::array<float, 3>>;
+    const Points a = {{0, 0, 3}, {8, 4, 20}}, b = {{16, 12, 18}, {40, 24, 16}, {8, 8, 11}},
+                 c = {{8, 16, 8}, {24, 8, 8}, {32, 12, 8}, {40, 16, 7}}, e = {{36, 16, 4}, {-8, 40, 2}};
+    const std::vector<std::vector<std::pair<int, const Points*>>> nodes = {
+        {{1, &a}, {2, &b}}, {{1, &a}, {3, &c}, {1, &b}}, {{2, &b}, {2, &b}}, {{3, &c}, {1, &a}, {1, &e}}, {{1, &a}}};
+    Splines& s = ch.splines;
+    s.node_spline_offset = {0};
+    s.spline_cp_offset = {0};
+    for (const auto& splines : nodes) {
+        for (const auto& [degree, points] : splines) {
+            s.degree.push_back(static_cast<std::uint8_t>(degree));
+            for (const auto& p : *points) {
+                s.x.push_back(p[0] * 0.125f);
+                s.y.push_back(p[1] * 0.125f);
+                s.r.push_back(p[2] * 0.125f);
+            }
+            s.spline_cp_offset.push_back(static_cast<std::uint32_t>(s.x.size()));
+        }
+        s.node_spline_offset.push_back(static_cast<std::uint32_t>(s.degree.size()));
+    }
+    ch.has_splines = true;
+    d.channels.push_back(std::move(ch));
+    d.packed = true;
     d.quant_step = 0.125;
     return d;
 }

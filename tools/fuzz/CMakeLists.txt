@@ -9,7 +9,8 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(SPT_FORMAT_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../format)
-add_library(spt_format_fuzz STATIC ${SPT_FORMAT_DIR}/src/container.cpp ${SPT_FORMAT_DIR}/src/cp_codec.cpp)
+add_library(spt_format_fuzz STATIC ${SPT_FORMAT_DIR}/src/container.cpp ${SPT_FORMAT_DIR}/src/cp_codec.cpp
+            ${SPT_FORMAT_DIR}/src/shared_splines.cpp)
 target_include_directories(spt_format_fuzz PUBLIC ${SPT_FORMAT_DIR}/include)
 target_link_libraries(spt_format_fuzz PUBLIC nlohmann_json::nlohmann_json zstd::libzstd_shared PkgConfig::XXHASH draco::draco)
 target_compile_options(spt_format_fuzz PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
     }
     const std::string stage = argv[1];
     if (stage == "--version") {
-        std::cout << "splinetree " SPLINETREE_VERSION " (container format 1.0)\n";
+        std::cout << "splinetree " SPLINETREE_VERSION " (container format 1.1)\n";
         return 0;
     }
     const std::string program = "splinetree-" + stage;

@@ -14,7 +14,7 @@
 namespace spt {
 
 inline constexpr std::uint16_t kFormatMajor = 1;
-inline constexpr std::uint16_t kFormatMinor = 0;
+inline constexpr std::uint16_t kFormatMinor = 1;
 
 // Serialize a document to canonical bytes (same document -> same bytes, for any thread count;
 // threads == 1 keeps the control-point coding on the calling thread).
