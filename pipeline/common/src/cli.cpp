@@ -55,7 +55,7 @@ void read_integers_as_decimal(CLI::App& app) {
 }  // namespace
 
 std::string version_text(const std::string& tool) {
-    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.0: reads 1.x, writes 1.0)";
+    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.1: reads 1.x, writes 1.1)";
 }
 
 Failure current_failure() {
