@@ -17,6 +17,6 @@ target_include_directories(spt_make_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(spt_make_metrics PUBLIC nlohmann_json::nlohmann_json PRIVATE spt_image OpenImageIO::OpenImageIO)
 
 splinetree_tool(splinetree-make src/main.cpp)
-target_link_libraries(splinetree-make PRIVATE spt_make spt_common_headers)
+target_link_libraries(splinetree-make PRIVATE spt_make spt_edit spt_common_headers)
 splinetree_tool(splinetree-make-metrics src/metrics_main.cpp)
 target_link_libraries(splinetree-make-metrics PRIVATE spt_make_metrics spt_common_headers)

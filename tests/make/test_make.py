@@ -13,6 +13,7 @@ import sys
 import tempfile
 import time
 import unittest
+import urllib.parse
 
 import numpy as np
 from skimage import io, metrics, transform
@@ -384,6 +385,28 @@ class Report(Workdir):
             self.assertEqual([f for f in files if f.startswith(".")], [])
 
 
+    def test_a_report_outside_the_output_folder_links_every_output(self):
+        write_images(self.path("img"), NAMES[:1])
+        icicles = os.path.exists(os.path.join(BIN, "splinetree-icicle"))
+        doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"},
+               "outputs": {"containers": True, "rebuilt": True, "icicles": icicles}}
+        m = self.manifest(doc)
+        for report in ("../elsewhere/rep.html", self.path("abs", "rep a#1.html")):
+            make(m, "--report", report, "-q")
+            html_path = os.path.normpath(os.path.join(self.path("out"), report))
+            with open(os.path.splitext(html_path)[0] + ".json") as f:
+                entry = json.load(f)["images"][0]
+            keys = ["container", "rebuilt", "thumbnail_input", "thumbnail_rebuilt"] + (["icicle"] if icicles else [])
+            for key in keys:
+                self.assertTrue(entry.get(key), f"{report}: {key} missing: {entry}")
+                self.assertTrue(os.path.isfile(os.path.join(os.path.dirname(html_path), entry[key])), f"{report}: {key}")
+            with open(html_path) as f:
+                html = f.read()
+            for key in keys[2:]:
+                self.assertIn(urllib.parse.quote(entry[key]), html)
+            self.assertIn('href="rep%20a%231.json"' if "#" in report else 'href="rep.json"', html)
+
+
 class Ssim(Workdir):
     """Our SSIM (splinetree-make-metrics) against skimage.metrics.structural_similarity."""
 
@@ -407,6 +430,9 @@ class Ssim(Workdir):
         x = rng.integers(0, 65536, (31, 45)).astype(np.uint16)
         self.check(x, np.clip(x.astype(int) + rng.integers(-9000, 9000, x.shape), 0, 65535).astype(np.uint16), 65535)
         self.check(cam, cam, 255)
+        # RGBA: the colour as stored (straight), not premultiplied by the alpha.
+        rgba = np.dstack([ast, rng.integers(0, 256, ast.shape[:2]).astype(np.uint8)])
+        self.check(rgba, np.clip(rgba.astype(int) + rng.integers(-20, 20, rgba.shape), 0, 255).astype(np.uint8), 255)
 
 
 class Manifests(Workdir):
@@ -528,6 +554,55 @@ class InputsAndIdentity(Workdir):
         make(self.manifest(doc), "-q")
         self.assertIn("nothing to do: all 2 steps up to date", make(self.manifest(doc)).stderr)
         self.assertEqual(outputs(self.path("out")), ["camera.rebuilt.png", "camera.spt"])
+
+    def test_outputs_never_become_inputs(self):
+        # The output folder spelled with a slash, a dot or through a link, inside a recursive
+        # input; and the output folder being the input folder: reruns find nothing new.
+        for i, output in enumerate(("out/", "./out/.", "link/out")):
+            rec = self.path(f"rec{i}")
+            write_images(rec, NAMES[:1])
+            os.symlink(rec, os.path.join(rec, "link"))
+            doc = {"inputs": [{"folder": ".", "recursive": True}], "output": output, "encode": {"preset": "compact"},
+                   "outputs": {"rebuilt": True}}
+            m = self.manifest(doc, os.path.join(rec, "p.json"))
+            make(m, "-q")
+            self.assertIn("nothing to do: all 2 steps up to date", make(m).stderr, output)
+        write_images(self.path("same"), NAMES[:1])
+        doc = {"inputs": ["."], "output": ".", "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
+        m = self.manifest(doc, os.path.join("same", "p.json"))
+        for _ in range(2):
+            make(m, "-q")
+        self.assertEqual(sorted(os.listdir(self.path("same"))), [".splinetree-cache", ".splinetree-make", "camera.png",
+                                                                 "camera.rebuilt.png", "camera.spt", "p.json"])
+
+    def test_an_output_over_an_input_image_is_refused(self):
+        write_images(self.path("ow"), NAMES[:1])
+        shutil.copy(self.path("ow", "camera.png"), self.path("ow", "coins.rebuilt.png"))
+        write_images(self.path("ow"), ["coins"])
+        before = open(self.path("ow", "coins.rebuilt.png"), "rb").read()
+        doc = {"inputs": ["camera.png", "coins.png", "coins.rebuilt.png"], "output": ".",
+               "encode": {"preset": "compact"}, "outputs": {"rebuilt": True}}
+        r = make(self.manifest(doc, os.path.join("ow", "p.json")), check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+        self.assertEqual(r.stderr.strip().splitlines(), [
+            f"splinetree-make: {self.path('ow', 'coins.rebuilt.png')}: the output would overwrite the input image "
+            f"{self.path('ow', 'coins.rebuilt.png')}"])
+        self.assertEqual(open(self.path("ow", "coins.rebuilt.png"), "rb").read(), before)
+        self.assertFalse(os.path.exists(self.path("ow", "camera.spt")))
+
+    def test_bad_edit_scripts_fail_before_any_step(self):
+        write_images(self.path("img"), NAMES[:2])
+        with open(self.path("typo.json"), "w") as f:
+            json.dump({"splinetree_edit": 1, "operations": [{"op": "rotat"}]}, f)
+        for script, code, text in (("missing.json", 66, "missing.json"), ("typo.json", 65, "rotat")):
+            doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact"}, "edits": [script]}
+            for extra in ([], ["-n"]):
+                r = make(self.manifest(doc), *extra, check=False)
+                self.assertEqual(r.returncode, code, r.stderr)
+                self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+                self.assertIn(text, r.stderr)
+                self.assertEqual(ran_lines(r.stderr), [])
+                self.assertFalse(os.path.exists(self.path("out")))
 
     def test_a_changed_image_module_is_a_changed_tool(self):
         # A private install: the stage loads lib/splinetree/libspt_image_oiio.so beside its bin folder.

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "spt/cli.hpp"
+#include "spt/edit_script.hpp"
 #include "spt/make.hpp"
 
 namespace fs = std::filesystem;
@@ -82,6 +83,8 @@ int main(int argc, char** argv) {
                 o.shard_count = n;
             }
 
+            // Edit scripts are checked before anything runs: a bad one would fail every image.
+            for (const auto& script : m.edits) (void)spt::edit::read_script(script);
             std::vector<mk::Image> images = mk::expand_inputs(m);
             if (images.empty())
                 spt::fail(spt::kExitNoInput, (manifest ? positional[0] : std::string("inputs")) + ": no input images found");
@@ -94,7 +97,7 @@ int main(int argc, char** argv) {
             if (!m.report.empty() && o.shard_count > 1 && !common.quiet)
                 std::cerr << "splinetree-make: the report is written by an unsharded run (which finds every step cached)\n";
             const mk::Plan plan = mk::build_plan(m, std::move(images), selected);
-            mk::check_report_paths(m, plan);
+            mk::check_output_paths(m, plan);
             const mk::RunSummary s = mk::run_plan(m, plan, o);
             if (dry_run) return;
             if (write_report) mk::write_report(m, plan, s);

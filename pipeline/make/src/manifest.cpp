@@ -298,10 +298,20 @@ std::vector<Image> expand_inputs(const Manifest& m) {
     // Errors name the manifest; the short form's come from the command line (main names the tool).
     const std::string where = m.source.empty() ? std::string("command line") : m.source;
     const std::string prefix = m.source.empty() ? std::string() : m.source + ": ";
-    const std::string out_abs = m.out_dir.empty() ? std::string() : fs::absolute(m.out_dir).lexically_normal().string();
-    const std::string cache_abs = m.cache_dir.empty() ? std::string() : fs::absolute(m.cache_dir).lexically_normal().string();
+    // Folders compared by identity too: "out/", "./out/." and a link to it are one folder.
+    const auto folder = [](const std::string& dir) {
+        if (dir.empty()) return std::string();
+        std::error_code ec;
+        fs::path p = fs::weakly_canonical(fs::absolute(dir), ec);
+        if (ec) p = fs::absolute(dir).lexically_normal();
+        std::string text = p.string();
+        while (text.size() > 1 && text.back() == '/') text.pop_back();
+        return text;
+    };
+    const std::string out_abs = folder(m.out_dir), cache_abs = folder(m.cache_dir);
     auto under = [](const std::string& abs, const std::string& dir) {
-        return !dir.empty() && abs.size() > dir.size() && abs.compare(0, dir.size(), dir) == 0 && abs[dir.size()] == '/';
+        return !dir.empty() && abs.size() > dir.size() && abs.compare(0, dir.size(), dir) == 0 &&
+               (abs[dir.size()] == '/' || dir == "/");
     };
     for (const auto& in : m.inputs) {
         InputSpec::Kind kind = in.kind;
@@ -356,7 +366,7 @@ std::vector<Image> expand_inputs(const Manifest& m) {
             // Folders and globs never pick up the driver's own outputs (NAME.rebuilt.png, thumbnails)
             // when the output folder lies among the inputs, nor anything in its cache.
             if (kind != InputSpec::File && kind != InputSpec::List) {
-                const std::string abs = fs::absolute(f).lexically_normal().string();
+                const std::string abs = file_identity(f);
                 const std::string name = fs::path(f).filename().string();
                 auto ends = [&](const std::string& suffix) {
                     return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;

@@ -17,7 +17,10 @@ namespace spt::make {
 
 Pixels read_pixels(const std::string& path) {
     if (!std::filesystem::exists(path)) fail(kExitNoInput, path + ": no such file");
-    auto in = OIIO::ImageInput::open(path);
+    // Colour as stored (straight): OIIO would otherwise premultiply a PNG's colour by its alpha.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
     if (!in) fail(kExitData, path + ": cannot read image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     Pixels p;

@@ -1,6 +1,7 @@
 // report.html and its JSON twin: per image thumbnails, icicle plot, sizes, SSIM and timings.
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -34,8 +35,28 @@ std::string escape(const std::string& s) {
     return o;
 }
 
+// `path` relative to `dir` (both made absolute first, so that a report outside the output folder
+// still finds the outputs).
 std::string relative_to(const std::string& path, const fs::path& dir) {
-    return fs::path(path).lexically_relative(dir).generic_string();
+    return fs::absolute(path).lexically_normal().lexically_relative(fs::absolute(dir).lexically_normal()).generic_string();
+}
+
+// A relative path as a URL in an attribute: percent-encoded ("a#1.png" is not a fragment), then
+// HTML-escaped.
+std::string url_attribute(const std::string& relative) {
+    std::string url;
+    for (const char c : relative) {
+        const unsigned char u = static_cast<unsigned char>(c);
+        if (std::isalnum(u) || c == '/' || c == '.' || c == '-' || c == '_' || c == '~') {
+            url += c;
+        } else {
+            static const char* hex = "0123456789ABCDEF";
+            url += '%';
+            url += hex[u >> 4];
+            url += hex[u & 15];
+        }
+    }
+    return escape(url);
 }
 
 std::string human_bytes(double b) {
@@ -74,16 +95,25 @@ std::string base64_decode(const std::string& text) {
     return out;
 }
 
-void check_report_paths(const Manifest& m, const Plan& plan) {
+void check_output_paths(const Manifest& m, const Plan& plan) {
+    // What the run reads or publishes, by identity: no output may land on an input image (an
+    // output folder among the inputs may hold an image named like NAME.rebuilt.png), and the
+    // report on neither.
+    std::map<std::string, std::string> taken;
+    for (const auto& im : plan.images) taken.emplace(file_identity(im.path), "the input image " + im.path);
+    for (const auto& s : plan.steps)
+        for (const auto& p : s.publish) {
+            const auto [at, fresh] = taken.emplace(file_identity(p.path), "the output " + p.path);
+            if (!fresh && at->second.rfind("the input image ", 0) == 0)
+                fail(kExitUsage, p.path + ": the output would overwrite " + at->second);
+        }
     if (m.report.empty()) return;
     const fs::path html = report_path(m), twin = report_json_path(m);
     if (file_identity(html.string()) == file_identity(twin.string()))
         fail(kExitUsage, html.string() + ": a report named .json would be its own JSON twin (name it .html)");
-    // What the run reads or publishes, by identity: the report must not land on any of it.
-    std::map<std::string, std::string> taken;
-    for (const auto& im : plan.images) taken.emplace(file_identity(im.path), "the input image " + im.path);
-    for (const auto& s : plan.steps)
-        for (const auto& p : s.publish) taken.emplace(file_identity(p.path), "the output " + p.path);
+    std::error_code ec;
+    for (const fs::path& p : {html, twin})
+        if (fs::is_directory(p, ec)) fail(kExitUsage, p.string() + ": the report's path is a folder");
     std::vector<fs::path> written{html, twin};
     for (const auto& im : plan.images)
         for (const char* kind : {"input", "rebuilt"}) written.push_back(report_thumbnail(m, im.name, kind));
@@ -186,7 +216,7 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
         rows << "</td>";
         auto img = [&](const std::string& src) {
             rows << "<td>";
-            if (!src.empty()) rows << "<a href=\"" << escape(src) << "\"><img src=\"" << escape(src) << "\"></a>";
+            if (!src.empty()) rows << "<a href=\"" << url_attribute(src) << "\"><img src=\"" << url_attribute(src) << "\"></a>";
             rows << "</td>";
         };
         img(tin);
@@ -225,7 +255,7 @@ json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary
             "<h1>splinetree make report</h1>\n<p>"
          << plan.images.size() << " inputs; steps: " << summary.ran << " ran, " << summary.cached << " cached, "
          << summary.failed << " failed, " << summary.skipped << " skipped. JSON: <a href=\""
-         << escape(json_path.filename().string()) << "\">" << escape(json_path.filename().string()) << "</a></p>\n"
+         << url_attribute(json_path.filename().string()) << "\">" << escape(json_path.filename().string()) << "</a></p>\n"
          << "<table><tr><th>image</th><th>input</th><th>rebuilt</th><th>icicle</th><th>input size</th>"
             "<th>container</th><th>SSIM</th><th>timings</th></tr>\n"
          << rows.str() << "</table>\n</body></html>\n";

@@ -200,9 +200,10 @@ std::filesystem::path report_thumbnail(const Manifest& m, const std::string& nam
 
 // The JSON twin of the report: report.html -> report.json.
 std::filesystem::path report_json_path(const Manifest& m);
-// Refuses (exit 64) a report whose HTML, JSON twin or thumbnails would overwrite a published
-// output, an input image or each other.
-void check_report_paths(const Manifest& m, const Plan& plan);
+// Refuses (exit 64) an output that would overwrite an input image, and a report whose HTML, JSON
+// twin or thumbnails would overwrite a published output, an input image or each other, or whose
+// path is a folder.
+void check_output_paths(const Manifest& m, const Plan& plan);
 
 // Writes report.html and its JSON twin (returns the JSON).
 nlohmann::json write_report(const Manifest& m, const Plan& plan, const RunSummary& summary);
