@@ -40,6 +40,7 @@ constexpr std::uint8_t kTreeHasPixelMap = 1;
 // SPLN forms: float control points (work files); packed (format 1.0); packed with per-spline
 // counts and references to identical parent splines (format 1.1, what writers write).
 constexpr std::uint8_t kSplineFormFloat = 0, kSplineFormPacked = 1, kSplineFormShared = 2;
+constexpr std::uint64_t kMaxPointsPerStoredByte = 4096;  // SPEC.md 5.5
 
 // ---------------------------------------------------------------- little-endian writer
 
@@ -776,6 +777,11 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
                 r.bad("control-point form " + std::to_string(form) + " does not match META packed=" + (doc.packed ? "true" : "false"));
             if (form == kSplineFormShared && !(features & kFeatureSharedSplines))
                 r.bad("control-point form 2 in a file without required feature bit 0");
+            // Packed control points per byte of the chunk as stored: references and a compressed
+            // payload must not turn a few hundred bytes into gigabytes of control points.
+            if (packed_form && std::uint64_t{cps} > std::uint64_t{c.stored.size()} * kMaxPointsPerStoredByte)
+                r.bad("control-point count " + std::to_string(cps) + " is implausible for a chunk of " +
+                      std::to_string(c.stored.size()) + " bytes");
             s.node_spline_offset = r.get_array<std::uint32_t>(std::uint64_t{n} + 1);
             std::vector<std::uint32_t> source;  // form 2: per spline, 0 (stored) or 1 + index in the parent
             if (form == kSplineFormShared) {
@@ -812,9 +818,6 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
                 } catch (const Error& e) {
                     r.bad(e.what());
                 }
-                // The same plausibility bound on the expansion, per coded byte or reference.
-                if (std::uint64_t{cps} > (std::uint64_t{coded.size()} + count) * 4096)
-                    r.bad("control-point count is implausible for the coded size and the spline count");
                 s.x.resize(cps);
                 s.y.resize(cps);
                 s.r.resize(cps);

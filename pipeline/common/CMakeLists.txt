@@ -10,6 +10,7 @@ add_library(spt_cli STATIC src/cli.cpp)
 target_include_directories(spt_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spt_cli PUBLIC spt_document CLI11::CLI11)
 target_compile_definitions(spt_cli PRIVATE SPLINETREE_VERSION="${PROJECT_VERSION}")
+target_include_directories(spt_cli PRIVATE ${PROJECT_SOURCE_DIR}/format/include)  # kFormatMajor/Minor
 target_link_libraries(spt_common_headers INTERFACE spt_cli)
 
 # Image I/O (all formats OpenImageIO reads in, PNG/TIFF/PNM/EXR out) and the colour model.

@@ -625,6 +625,20 @@ class OutputPaths(Workdir):
         self.assertEqual(open(self.path("t.spt"), "rb").read(), spt)
 
 
+    def test_question_marks_in_image_names(self):
+        # OpenImageIO 2.4 reads "a?k=v.png" as a name with options and refused "q?.png" outright.
+        img = data.camera()[:32, :32]
+        for name in ("q?.png", "x?y=1.png", "a.p?g"):
+            io.imsave(self.path("plain.png"), img, check_contrast=False)
+            os.rename(self.path("plain.png"), self.path(name))
+            st("tree", self.path(name), "--lossless", "-o", self.path("t.spt"), "-q")
+            st("reconstruct", self.path("t.spt"), "--source", "tree", "-o", self.path("back?.png"))
+            np.testing.assert_array_equal(io.imread(self.path("back?.png")), img)
+            self.assertEqual(sorted(os.listdir(self.dir)), sorted(["back?.png", name, "t.spt"]))
+            for f in (name, "back?.png", "t.spt"):
+                os.remove(self.path(f))
+
+
 class MemoryLimits(Workdir):
     """Running out of memory (here: a 100 MB data limit on a 16 Mpixel image) is one line naming
     the file, exit 74, and no output. It was a bare "out of memory". (Release build only: the

@@ -671,13 +671,20 @@ struct CraftedShared : ::testing::Test {
     std::vector<std::uint8_t> file = serialize(doc);
     ContainerInfo info = list_chunks(file, "s");
 
-    // The file with its SPLN chunk replaced by `spln` (stored raw) and the header's features.
-    std::vector<std::uint8_t> with_spln(const FormTwo& spln, std::uint64_t features = 1) const {
+    // The file with its SPLN chunk replaced by `spln` (stored raw, or zstd-compressed) and the
+    // header's features.
+    std::vector<std::uint8_t> with_spln(const FormTwo& spln, std::uint64_t features = 1, bool compress = false) const {
         std::vector<std::uint8_t> out = make_header(1, 1, features);
         for (const ChunkInfo& c : info.chunks) {
             if (c.type == "SPLN") {
                 const std::vector<std::uint8_t> p = spln.payload();
-                append_chunk(out, "SPLN", 0, p, p.size());
+                if (compress) {
+                    std::vector<std::uint8_t> z(ZSTD_compressBound(p.size()));
+                    z.resize(ZSTD_compress(z.data(), z.size(), p.data(), p.size(), 19));
+                    append_chunk(out, "SPLN", 1, z, p.size());
+                } else {
+                    append_chunk(out, "SPLN", 0, p, p.size());
+                }
             } else {
                 const auto b = chunk_bytes(file, c);
                 out.insert(out.end(), b.begin(), b.end());
@@ -688,6 +695,37 @@ struct CraftedShared : ::testing::Test {
 };
 
 TEST_F(CraftedShared, TheSpecifiedLayoutReads) { expect_same(doc, deserialize(with_spln(FormTwo(doc)), "s")); }
+
+// A million references to one long spline: 1.2 GB of control points from a chunk of a few
+// hundred bytes. Refused before anything that size is allocated.
+TEST_F(CraftedShared, ExpansionByReferencesIsRefused) {
+    FormTwo f(doc);
+    const std::uint32_t refs = 1000000, m = 100;
+    f.splines = 1 + refs;
+    f.cps = m * (1 + refs);
+    f.node_offset = {0, 1, 1 + refs, 1 + refs, 1 + refs, 1 + refs};
+    f.source.assign(1 + refs, 1);
+    f.source[0] = 0;
+    f.degree = {1};
+    f.count = {m};
+    f.stored.assign(3 * m, 0);
+    const auto bytes = with_spln(f, 1, true);
+    EXPECT_LT(bytes.size(), 2000u);
+    const auto msg = expect_data_error(bytes, "s");
+    EXPECT_NE(msg.find("s: SPLN: control-point count 100000100 is implausible for a chunk of"), std::string::npos) << msg;
+    // The same expansion with references 1000 times fewer is within the bound and reads.
+    FormTwo small(doc);
+    small.splines = 1 + 1000;
+    small.cps = m * 1001;
+    small.node_offset = {0, 1, 1001, 1001, 1001, 1001};
+    small.source.assign(1001, 1);
+    small.source[0] = 0;
+    small.degree = {1};
+    small.count = {m};
+    small.stored.assign(3 * m, 0);
+    const Document read = deserialize(with_spln(small, 1, true), "s");
+    EXPECT_EQ(read.channels[0].splines.x.size(), std::size_t{m} * 1001);
+}
 
 TEST_F(CraftedShared, BadReferencesAndCountsAreRefused) {
     struct Case {
@@ -708,7 +746,8 @@ TEST_F(CraftedShared, BadReferencesAndCountsAreRefused) {
              f.source.erase(f.source.begin());
          },
          "s: SPLN: spline reference: varint exceeds 32 bits"},
-        {[](FormTwo& f) { f.count.pop_back(); }, "s: SPLN: "},
+        // The last count is then read from the coder byte (0).
+        {[](FormTwo& f) { f.count.pop_back(); }, "s: SPLN: the splines hold 28 control points, the chunk says 30"},
         {[](FormTwo& f) { f.node_offset[2] = 1; }, "s: SPLN: node_spline_offset: decreases at 2"},
     };
     for (const Case& c : cases) {

@@ -1,5 +1,6 @@
 // The tool contract of cli.hpp, compiled once.
 #include "spt/cli.hpp"
+#include "spt/container.hpp"  // (the format version only)
 
 #include <malloc.h>
 
@@ -55,7 +56,9 @@ void read_integers_as_decimal(CLI::App& app) {
 }  // namespace
 
 std::string version_text(const std::string& tool) {
-    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format 1.1: reads 1.x, writes 1.1)";
+    const std::string format = std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor);
+    return "splinetree-" + tool + " " SPLINETREE_VERSION " (container format " + format + ": reads " +
+           std::to_string(kFormatMajor) + ".x, writes " + format + ")";
 }
 
 Failure current_failure() {

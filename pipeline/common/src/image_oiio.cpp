@@ -15,6 +15,7 @@
 
 #include "image_backend.hpp"
 #include "spt/errors.hpp"
+#include "spt/oiio_read_name.hpp"
 
 namespace spt {
 namespace {
@@ -155,7 +156,8 @@ void read_raw(const std::string& path, std::uint64_t max_pixels, RawImage& image
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
     const QuietStderr quiet;
-    auto input = OIIO::ImageInput::open(path, &config);
+    const OiioReadName name(path);
+    auto input = OIIO::ImageInput::open(name.name(), &config);
     if (!input) fail(kExitData, path + ": not a readable image: " + one_line(OIIO::geterror()));
     const OIIO::ImageSpec& spec = input->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1)

@@ -10,6 +10,7 @@
 #include <iterator>
 
 #include "spt/errors.hpp"
+#include "spt/oiio_read_name.hpp"
 #include "spt/image_io.hpp"
 #include "spt/make.hpp"
 
@@ -20,7 +21,8 @@ Pixels read_pixels(const std::string& path) {
     // Colour as stored (straight): OIIO would otherwise premultiply a PNG's colour by its alpha.
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
-    auto in = OIIO::ImageInput::open(path, &config);
+    const OiioReadName name(path);
+    auto in = OIIO::ImageInput::open(name.name(), &config);
     if (!in) fail(kExitData, path + ": cannot read image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     Pixels p;
