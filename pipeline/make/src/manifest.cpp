@@ -31,7 +31,10 @@ std::uint64_t hash_file(const std::string& path, std::uint64_t* size_out) {
     // O_NONBLOCK: opening a FIFO would otherwise wait for a writer (the run hung); it is refused
     // like the image reader refuses it. Regular files ignore the flag.
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-    if (fd < 0) fail(errno == ENOENT ? kExitNoInput : kExitIo, path + ": cannot open: " + std::strerror(errno));
+    if (fd < 0) {
+        const int err = errno;  // cannot read the input (66), as the stages say, or another I/O error
+        fail(err == ENOENT || err == EACCES || err == ENOTDIR ? kExitNoInput : kExitIo, path + ": cannot open: " + std::strerror(err));
+    }
     struct stat st {};
     if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
         ::close(fd);
