@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "spt/container.hpp"  // (the format version only)
+
 #ifndef SPLINETREE_VERSION
 #define SPLINETREE_VERSION "0.0.0"
 #endif
@@ -58,7 +60,8 @@ int main(int argc, char** argv) {
     }
     const std::string stage = argv[1];
     if (stage == "--version") {
-        std::cout << "splinetree " SPLINETREE_VERSION " (container format 1.1)\n";
+        std::cout << "splinetree " SPLINETREE_VERSION " (container format " << spt::kFormatMajor << "." << spt::kFormatMinor
+                  << ")\n";
         return 0;
     }
     const std::string program = "splinetree-" + stage;
