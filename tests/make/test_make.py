@@ -321,6 +321,21 @@ class ConcurrentDrivers(Workdir):
         third = make(self.path("img"), "--out", self.path("out2"), "--cache", cache, "--preset", "compact")
         self.assertEqual(ran_lines(third.stderr), [])
 
+    def test_two_drivers_one_output_folder_take_turns(self):
+        write_images(self.path("img"), NAMES[:2])
+        args = [MAKE, self.path("img"), "--out", self.path("out"), "--preset", "compact", "-j1"]
+        procs = [subprocess.Popen(args, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+        errs = [p.communicate()[1] for p in procs]
+        self.assertEqual([p.returncode for p in procs], [0, 0], errs)
+        self.assertEqual(len(ran_lines(errs[0])) + len(ran_lines(errs[1])), 2, errs)
+        joined = "".join(errs)
+        self.assertNotIn("resuming an interrupted run", joined)
+        with open(self.path("out", ".splinetree-make", "journal.log")) as f:
+            journal = f.read().splitlines()
+        self.assertTrue(journal[0].startswith("begin pid "), journal)
+        self.assertEqual(journal[-1], "end ok", journal)
+        self.assertEqual(sum(l.startswith("begin ") for l in journal), 1, journal)
+
 
 class Report(Workdir):
     def test_report_and_ssim_against_skimage(self):

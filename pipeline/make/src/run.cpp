@@ -441,6 +441,34 @@ std::string fmt_ms(double ms) {
 
 }  // namespace
 
+namespace {
+
+// An exclusive flock held for the run (released when the descriptor closes, also on a crash).
+class OutputLock {
+public:
+    OutputLock() = default;
+    OutputLock(const OutputLock&) = delete;
+    OutputLock& operator=(const OutputLock&) = delete;
+    ~OutputLock() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    void take(const fs::path& path, bool quiet) {
+        fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd_ < 0) fail(kExitCantCreate, path.string() + ": cannot create: " + std::strerror(errno));
+        if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return;
+        if (!quiet)
+            std::cerr << "splinetree-make: waiting for another run on " << path.parent_path().parent_path().string()
+                      << " to finish\n";
+        while (::flock(fd_, LOCK_EX) != 0)
+            if (errno != EINTR) fail(kExitIo, path.string() + ": cannot lock: " + std::strerror(errno));
+    }
+
+private:
+    int fd_ = -1;
+};
+
+}  // namespace
+
 RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
     const auto t0 = Clock::now();
     RunSummary summary;
@@ -490,7 +518,13 @@ RunSummary run_plan(const Manifest& m, const Plan& plan, const RunOptions& o) {
     const fs::path out_tmp = state_dir / "tmp" / cache.tag;
     const std::string shard_tag = o.shard_count > 1 ? "-shard" + std::to_string(o.shard_index) + "of" + std::to_string(o.shard_count) : "";
     const fs::path journal_path = state_dir / ("journal" + shard_tag + ".log");
+    // One driver at a time per output folder (and shard): a second one waits, then finds the
+    // first one's results in the cache. Without it both wrote one journal and the later one
+    // reported an interrupted run while the first was still going.
+    OutputLock out_lock;
     if (!o.dry_run) {
+        make_dirs(state_dir);
+        out_lock.take(state_dir / ("lock" + shard_tag), o.quiet);
         make_dirs(cache.objects);
         make_dirs(cache.tmp);
         make_dirs(cache.locks);
