@@ -664,6 +664,63 @@ void read_spline_sources(Channel& ch, std::uint32_t count, Reader& r, std::vecto
     }
 }
 
+// The control points of a packed SPLN (form 1, or form 2 with `source` from
+// read_spline_sources): the coded triples of the stored splines, then each reference's copy of
+// its parent's spline.
+void read_packed_points(Channel& ch, double quant_step, std::uint8_t form, std::uint32_t cps,
+                        const std::vector<std::uint32_t>& source, Reader& r) {
+    Splines& s = ch.splines;
+    const std::size_t count = s.degree.size(), n = ch.tree.size();
+    const bool shared = form == kSplineFormShared;
+    if (shared && s.spline_cp_offset.back() != cps)
+        r.bad("the splines hold " + std::to_string(s.spline_cp_offset.back()) + " control points, the chunk says " +
+              std::to_string(cps));
+    std::uint64_t stored = cps;
+    if (shared) {
+        stored = 0;
+        for (std::size_t i = 0; i < count; ++i)
+            if (source[i] == 0) stored += s.spline_cp_offset[i + 1] - s.spline_cp_offset[i];
+    }
+    const std::uint8_t coder = r.get<std::uint8_t>();
+    if (coder > static_cast<std::uint8_t>(CpCoder::DracoQuantized)) r.bad("unknown control-point coder " + std::to_string(coder));
+    const std::uint64_t len = r.get<std::uint64_t>();
+    const auto coded = r.get_bytes(len);
+    // At least one byte of coded data per three triples: bounds the decode allocation.
+    if (stored > 0 && coded.empty()) r.bad("no coded control points");
+    if (stored > std::uint64_t{coded.size()} * 4096) r.bad("control-point count is implausible for the coded size");
+    std::vector<std::int32_t> q;
+    try {
+        q = decode_cp(static_cast<CpCoder>(coder), coded, static_cast<std::size_t>(stored));
+    } catch (const Error& e) {
+        r.bad(e.what());
+    }
+    s.x.resize(cps);
+    s.y.resize(cps);
+    s.r.resize(cps);
+    const auto put = [&](std::size_t to, std::size_t from) {
+        s.x[to] = static_cast<float>(q[3 * from] * quant_step);
+        s.y[to] = static_cast<float>(q[3 * from + 1] * quant_step);
+        s.r[to] = static_cast<float>(q[3 * from + 2] * quant_step);
+    };
+    if (!shared) {
+        for (std::size_t i = 0; i < cps; ++i) put(i, i);
+        return;
+    }
+    std::size_t next = 0;  // the next stored triple
+    for (std::size_t node = 0; node < n; ++node)
+        for (std::uint32_t i = s.node_spline_offset[node]; i < s.node_spline_offset[node + 1]; ++i) {
+            const std::uint32_t at = s.spline_cp_offset[i], m = s.spline_cp_offset[i + 1] - at;
+            if (source[i] == 0) {
+                for (std::uint32_t k = 0; k < m; ++k) put(at + k, next++);
+            } else {  // the parent's spline, already in place (parents come first)
+                const std::uint32_t from = s.spline_cp_offset[s.node_spline_offset[ch.tree.parent[node]] + source[i] - 1];
+                std::copy_n(s.x.begin() + from, m, s.x.begin() + at);
+                std::copy_n(s.y.begin() + from, m, s.y.begin() + at);
+                std::copy_n(s.r.begin() + from, m, s.r.begin() + at);
+            }
+        }
+}
+
 }  // namespace
 
 Document deserialize(std::span<const std::uint8_t> bytes, const std::string& name) {
@@ -795,54 +852,7 @@ Document deserialize(std::span<const std::uint8_t> bytes, const std::string& nam
                 s.y = r.get_array<float>(cps);
                 s.r = r.get_array<float>(cps);
             } else {
-                if (form == kSplineFormShared && s.spline_cp_offset.back() != cps)
-                    r.bad("the splines hold " + std::to_string(s.spline_cp_offset.back()) + " control points, the chunk says " +
-                          std::to_string(cps));
-                // The stored (not referenced) control points.
-                std::uint64_t stored = cps;
-                if (form == kSplineFormShared) {
-                    stored = 0;
-                    for (std::size_t i = 0; i < count; ++i)
-                        if (source[i] == 0) stored += s.spline_cp_offset[i + 1] - s.spline_cp_offset[i];
-                }
-                const std::uint8_t coder = r.get<std::uint8_t>();
-                if (coder > static_cast<std::uint8_t>(CpCoder::DracoQuantized)) r.bad("unknown control-point coder " + std::to_string(coder));
-                const std::uint64_t len = r.get<std::uint64_t>();
-                const auto coded = r.get_bytes(len);
-                // At least one byte of coded data per three triples: bounds the decode allocation.
-                if (stored > 0 && coded.empty()) r.bad("no coded control points");
-                if (stored > std::uint64_t{coded.size()} * 4096) r.bad("control-point count is implausible for the coded size");
-                std::vector<std::int32_t> q;
-                try {
-                    q = decode_cp(static_cast<CpCoder>(coder), coded, static_cast<std::size_t>(stored));
-                } catch (const Error& e) {
-                    r.bad(e.what());
-                }
-                s.x.resize(cps);
-                s.y.resize(cps);
-                s.r.resize(cps);
-                const auto put = [&](std::size_t to, std::size_t from) {
-                    s.x[to] = static_cast<float>(q[3 * from] * doc.quant_step);
-                    s.y[to] = static_cast<float>(q[3 * from + 1] * doc.quant_step);
-                    s.r[to] = static_cast<float>(q[3 * from + 2] * doc.quant_step);
-                };
-                if (form == kSplineFormPacked) {
-                    for (std::size_t i = 0; i < cps; ++i) put(i, i);
-                } else {
-                    std::size_t next = 0;  // the next stored triple
-                    for (std::uint32_t node = 0; node < n; ++node)
-                        for (std::uint32_t i = s.node_spline_offset[node]; i < s.node_spline_offset[node + 1]; ++i) {
-                            const std::uint32_t at = s.spline_cp_offset[i], m = s.spline_cp_offset[i + 1] - at;
-                            if (source[i] == 0) {
-                                for (std::uint32_t k = 0; k < m; ++k) put(at + k, next++);
-                            } else {  // the parent's spline, already in place (parents come first)
-                                const std::uint32_t from = s.spline_cp_offset[s.node_spline_offset[ch.tree.parent[node]] + source[i] - 1];
-                                std::copy_n(s.x.begin() + from, m, s.x.begin() + at);
-                                std::copy_n(s.y.begin() + from, m, s.y.begin() + at);
-                                std::copy_n(s.r.begin() + from, m, s.r.begin() + at);
-                            }
-                        }
-                }
+                read_packed_points(ch, doc.quant_step, form, cps, source, r);
             }
             r.expect_end();
             check_splines(ch, r);
