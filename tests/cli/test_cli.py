@@ -254,6 +254,11 @@ class ReconstructOptions(Workdir):
         self.refused(["inspect", g, "--nodes", "1", "--node", "1"], 64, "excludes")
         self.refused(["inspect", g, "--nodes", ""], 64, "g.spt: --nodes: an empty node list")
         self.refused(["locate", g, "-1", "2"], 64, "not in range 0 to 268435456")
+        # An empty list rendered every node; a mask silently dropped the highlight.
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--nodes", ""], 64, "g.spt: --nodes: an empty node list")
+        self.refused(["reconstruct", g, "-o", self.path("x.png"), "--highlight", ""], 64, "g.spt: --highlight: an empty node list")
+        for other in (["--highlight", "5"], ["--overlay", "cps"], ["--nodes", "5"], ["--interpolate"], ["--raw-channels"]):
+            self.refused(["reconstruct", g, "-o", self.path("x.png"), "--mask", "5", *other], 64, "excludes")
 
     def test_the_roots_mask_is_the_whole_image(self):
         st("reconstruct", self.path("g.spt"), "--mask", "0", "-o", self.path("root.png"))

@@ -248,6 +248,34 @@ class Operations(EditCase):
         self.assertAlmostEqual(c[0], 90, delta=0.5)
 
 
+    def test_paste_keeps_removed_nodes_removed_and_a_region_pastes_what_it_touches(self):
+        # Pasted nodes came in as not removed: pasting an edited container brought back what
+        # its edits had removed. A region touching nothing added empty nodes.
+        source = self.edit(self.encode(nested_image(), "nested"), script({"op": "remove", "nodes": {"levels": [200, 255]}}))
+        removed = [n["node"] for n in self.all_nodes(source) if n["removed"]]
+        self.assertEqual(len(removed), 1)
+        target = self.encode(np.zeros((120, 120), np.uint8), "blank")
+        pasted = self.edit(target, script({"op": "paste", "from": source, "nodes": "all", "offset": [0, 0]}))
+        nodes = self.all_nodes(pasted)
+        self.assertEqual(len(nodes), self.node_count(target) + self.node_count(source))
+        self.assertEqual(sum(n["removed"] for n in nodes), 1)
+        img = self.render(pasted)
+        self.assertEqual(img[60, 60], 100)  # the inner disc (200) stays removed: the outer one shows
+        self.assertEqual((img == 200).sum(), 0)
+        restored = self.edit(pasted, script({"op": "restore", "nodes": "all"}))
+        self.assertEqual(self.render(restored)[60, 60], 200)
+        far = self.edit(target, script({"op": "paste", "from": source, "nodes": "all", "offset": [0, 0],
+                                        "region": {"rect": [1000, 1000, 1001, 1001]}}))
+        self.assertEqual(self.node_count(far), self.node_count(target))
+
+    def test_rotation_by_whole_turns_is_no_rotation(self):
+        # 1e300 degrees was turned into radians first (about 90 degrees of rounding error).
+        spt = self.encode(rectangle_image())
+        before = [n["splines"] for n in self.all_nodes(spt)]
+        for turns in (720.0 * 2 ** 60, 3.6e19, -360.0):
+            out = self.edit(spt, script({"op": "rotate", "nodes": "all", "center": [60, 60], "degrees": turns}))
+            self.assertEqual([n["splines"] for n in self.all_nodes(out)], before, turns)
+
     def test_pixel_map_shows_removed_nodes_as_their_parent(self):
         # A lossless container keeps its pixel map: `reconstruct --source tree` and the selectors
         # that read it (layers) see an edit's removals too.
@@ -464,6 +492,13 @@ class ScriptErrors(EditCase):
         self.check('{"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": ' + deep + '}]}',
                    "malformed JSON: nested deeper than 256 levels")
 
+    def test_duplicate_keys(self):
+        # The last of two "op" keys won: {"op": "remove", "op": "keep"} ran `keep` without a word.
+        self.check('{"splinetree_edit": 1, "operations": [{"op": "remove", "op": "keep", "nodes": {"ids": [1]}}]}',
+                   'duplicate key "op"')
+        self.check('{"splinetree_edit": 1, "operations": [{"op": "remove", "nodes": {"ids": [1]}, "nodes": "all"}]}',
+                   'duplicate key "nodes"')
+
     def test_unknown_operation(self):
         self.check(json.dumps(script({"op": "rotat", "center": [0, 0], "degrees": 3})), "$.operations[0].op: unknown operation 'rotat'")
 
@@ -584,6 +619,28 @@ class OutputFiles(EditCase):
         self.assertEqual(r.returncode, 64, r.stderr)
         self.assertIn("-o and --render name the same file", r.stderr.decode())
         self.assertFalse(os.path.exists(self.path("both.png")))
+
+    def test_outputs_over_a_script_or_named_as_images_are_refused(self):
+        spt = self.encode(disc_image())
+        s = self.write_script(script({"op": "translate", "by": [2, 0]}))
+        text = open(s).read()
+        for args, needle in (([spt, s, "-o", s], "names the edit script"),
+                             ([spt, s, "--render", s], "names the edit script"),
+                             ([spt, s, "-o", self.path("x.png")], "-o writes a container, not an image")):
+            r = st("edit", *args, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn(needle, r.stderr.decode())
+            self.assertEqual(len(r.stderr.decode().strip().splitlines()), 1, r.stderr)
+        self.assertEqual(open(s).read(), text)
+        self.assertFalse(os.path.exists(self.path("x.png")))
+        for row, needle in ((f"{spt}\t{self.path('y.png')}", "OUTPUT.spt names an image"), (f"{spt}\t{s}", "names the edit script")):
+            lst = self.path("jobs.txt")
+            with open(lst, "w") as f:
+                f.write(row + "\n")
+            r = st("edit", "--batch", lst, s, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn(needle, r.stderr.decode())
+        self.assertEqual(open(s).read(), text)
 
     def test_stdin_holds_one_file_only(self):
         # `edit - -` parsed the container's bytes as the script ("malformed JSON").

@@ -275,8 +275,13 @@ std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document&
     SplineBuilder builder;
     builder.out = ch.splines;
     const int level_scale = target_doc.bit_depth == source_doc.bit_depth ? 0 : (target_doc.bit_depth > source_doc.bit_depth ? 1 : -1);
+    const bool in_region = op.region.kind != RegionKind::Everywhere;
     for (std::uint32_t n = 0; n < st.size(); ++n) {
         if (!nodes[n]) continue;
+        // A region pastes what it touches: a node none of whose splines it touches is left out.
+        if (in_region && std::none_of(splines.begin() + src.splines.node_spline_offset[n],
+                                      splines.begin() + src.splines.node_spline_offset[n + 1], [](std::uint8_t v) { return v != 0; }))
+            continue;
         const std::uint32_t parent = n != 0 && mapped[st.parent[n]] != 0xFFFFFFFFu ? mapped[st.parent[n]] : into;
         const std::uint32_t id = std::uint32_t(t.size());
         mapped[n] = id;
@@ -296,6 +301,8 @@ std::size_t paste_nodes(const Document& target_doc, Channel& ch, const Document&
         t.y0.push_back(shift(st.y0[n], op.dy, target_doc.height));
         t.y1.push_back(shift(st.y1[n], op.dy, target_doc.height));
         if (!ch.removed.empty()) ch.removed.push_back(0);
+        // A node removed in the source stays removed here (restore brings it back).
+        if (!src.removed.empty() && src.removed[n] != 0) set_removed(ch, id, true);
         for (std::uint32_t k = src.splines.node_spline_offset[n]; k < src.splines.node_spline_offset[n + 1]; ++k)
             if (splines[k]) {
                 builder.copy_spline(src.splines, k, float(op.dx), float(op.dy));
@@ -421,7 +428,8 @@ std::vector<OperationReport> apply_script(Document& doc, const Script& script, S
                     });
                     break;
                 case OpKind::Rotate: {
-                    const double a = op.degrees * std::numbers::pi / 180.0, c = std::cos(a), sn = std::sin(a);
+                    // Reduced in degrees first: 1e300 degrees is a whole number of turns.
+                    const double a = std::fmod(op.degrees, 360.0) * std::numbers::pi / 180.0, c = std::cos(a), sn = std::sin(a);
                     // Image coordinates (y down): positive degrees turn clockwise on screen.
                     touch([&](double& x, double& y, double&) {
                         const double u = x - op.cx, v = y - op.cy;

@@ -1,11 +1,23 @@
 #include "spt/edit_batch.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+
 #include "spt/container.hpp"
 #include "spt/errors.hpp"
 #include "spt/job_list.hpp"
 #include "spt/staged_file.hpp"
 
 namespace spt::edit {
+
+bool names_an_image(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    static const char* const kImages[] = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".exr", ".pnm", ".pgm", ".ppm",
+                                          ".pbm", ".bmp", ".webp", ".gif", ".jp2", ".j2k", ".hdr", ".tga", ".dpx", ".sgi"};
+    return std::any_of(std::begin(kImages), std::end(kImages), [&](const char* e) { return ext == e; });
+}
 
 std::vector<Job> parse_job_list(std::string_view text, const std::string& name) {
     std::vector<Job> jobs;
@@ -23,6 +35,8 @@ std::vector<Job> parse_job_list(std::string_view text, const std::string& name) 
             if (*f == "-") bad("'-' (stdin or stdout) cannot be a path of a job");
         if (!job.output.empty() && !job.image.empty() && clearly_same_file(job.output, job.image))
             bad("OUTPUT.spt and IMAGE are the same file");
+        if (names_an_image(job.output))
+            bad(job.output + ": OUTPUT.spt names an image (to render only, leave it empty: INPUT<TAB><TAB>IMAGE)");
         jobs.push_back(std::move(job));
     }
     return jobs;

@@ -119,12 +119,22 @@ using spt::same_file;
 // rest go on. The exit code is the first failure's. With more than one thread, a job's image
 // is written (one core) while the next job is read and edited (another), unless that job
 // reads what this one writes.
+// An output named like a script would replace the script: refused before any work.
+void refuse_over_scripts(const std::vector<std::string>& scripts, std::initializer_list<std::string> outputs,
+                         const std::string& where = "") {
+    for (const std::string& out : outputs)
+        for (const std::string& script : scripts)
+            if (!out.empty() && out != "-" && script != "-" && spt::clearly_same_file(out, script))
+                spt::fail(spt::kExitUsage, where + out + ": names the edit script " + script + " (it would be replaced)");
+}
+
 void run_batch(const std::string& list, const std::vector<std::string>& script_paths, const spt::CommonOptions& common,
                const BatchOptions& o) {
     if ((list == "-") + std::count(script_paths.begin(), script_paths.end(), "-") > 1)
         spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the job list and the scripts");
     const std::vector<spt::edit::Job> jobs = spt::edit::read_job_list(list);
     const std::string shown = spt::shown_path(list);
+    for (const auto& job : jobs) refuse_over_scripts(script_paths, {job.output, job.image}, shown + ":" + std::to_string(job.line) + ": ");
     if (jobs.empty()) spt::fail(spt::kExitNoInput, shown + ": no jobs (every line is blank or a comment)");
     std::vector<spt::edit::Script> scripts;
     for (const auto& s : script_paths) scripts.push_back(spt::edit::read_script(s));
@@ -224,6 +234,9 @@ int main(int argc, char** argv) {
                 spt::fail(spt::kExitUsage, "stdin ('-') can hold only one of the container and the scripts");
             if (!output.empty() && !render_path.empty() && output != "-" && spt::clearly_same_file(output, render_path))
                 spt::fail(spt::kExitUsage, output + ": -o and --render name the same file");
+            if (spt::edit::names_an_image(output))
+                spt::fail(spt::kExitUsage, output + ": -o writes a container, not an image (render with --render IMAGE)");
+            refuse_over_scripts(scripts, {output, render_path});
             auto start = Clock::now();
             // Every script is read and checked before the container is touched.
             std::vector<spt::edit::Script> parsed;

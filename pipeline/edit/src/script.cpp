@@ -353,6 +353,7 @@ Operation parse_operation(const Node& n, const std::filesystem::path& script_dir
             };
             range("displacement", p.displacement);
             range("radius_scale", p.radius_scale);
+            if (p.radius_scale[0] < 0) n.at("radius_scale").bad("negative radius scale (radii cannot be negative)");
             range("rotation", p.rotation);
             range("scale", p.scale);
             if (optional("sigma_factor")) {

@@ -23,9 +23,11 @@ int main(int argc, char** argv) {
     std::string input, output, source = "auto", highlight, overlay, nodes_text, channel_name;
     long mask_node = -1;
     bool interpolate = false, raw_channels = false, timing = false;
+    CLI::App* cli = nullptr;
     return spt::run_tool(
         argc, argv, "reconstruct", "Render a spline-tree container to an image (PNG, TIFF, PNM, EXR, ...)",
         [&](CLI::App& app, spt::CommonOptions&) {
+            cli = &app;
             app.add_option("input", input, "Container ('-' = stdin)")->required();
             app.add_option("-o,--output", output, "Output image; the format follows the extension")->required();
             app.add_option("--source", source, "splines, tree (the stored planes exactly, from a lossless pixel map) or auto")
@@ -40,10 +42,16 @@ int main(int argc, char** argv) {
             app.add_option("--channel", channel_name, "Channel for --nodes/--highlight/--overlay/--mask (default: first)");
             app.add_flag("--raw-channels", raw_channels, "Write the stored planes (e.g. Y Cb Cr) without colour conversion");
             app.add_flag("--timing", timing, "Print phase timings (decode, render, write; ms) as JSON on stderr");
+            // A mask is the image: what changes the image does not combine with it.
+            for (const char* other : {"--highlight", "--overlay", "--nodes", "--interpolate", "--raw-channels"})
+                app.get_option("--mask")->excludes(other);
         },
         [&](const spt::CommonOptions& common) {
             spt::refuse_output_over_input(input, output);
             const std::string shown = spt::shown_path(input);
+            for (const char* list : {"--nodes", "--highlight"})
+                if (cli->get_option(list)->count() > 0 && cli->get_option(list)->as<std::string>().empty())
+                    spt::fail(spt::kExitUsage, shown + ": " + list + ": an empty node list");
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
             spt::naming_file(input, [&] { spt::require_pixels(doc); });

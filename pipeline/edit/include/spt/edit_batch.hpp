@@ -16,6 +16,9 @@ struct Job {
     std::size_t line = 0;  // 1-based, for messages
 };
 
+// An image file name by its extension (.png, .tif, .exr, ...): what an OUTPUT.spt must not be.
+bool names_an_image(const std::string& path);
+
 // Parses a whole list before any job runs. Tabs separate the fields (paths may hold spaces);
 // the IMAGE field may be left off; blank lines and lines starting with '#' are skipped; a
 // trailing CR is dropped. Throws spt::Error(kExitUsage) "NAME:LINE: what is wrong".
