@@ -630,6 +630,23 @@ class OutputPaths(Workdir):
         self.assertEqual(open(self.path("t.spt"), "rb").read(), spt)
 
 
+    def test_writes_past_the_file_size_limit_fail_cleanly(self):
+        # OpenImageIO's PNG writer ignored failed writes: a full disk left a truncated PNG and
+        # exit 0. (A file-size limit fails writes the same way, with EFBIG, and needs no mount.)
+        import resource
+        io.imsave(self.path("in.png"), data.camera(), check_contrast=False)
+        st("encode", self.path("in.png"), "-o", self.path("in.spt"), "-q", "--preset", "compact")
+        limit = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000))
+        for args, out in ((["reconstruct", self.path("in.spt")], "r.png"), (["reconstruct", self.path("in.spt")], "r.tif"),
+                          (["icicle", self.path("in.spt")], "i.png"), (["encode", self.path("in.png")], "e.spt")):
+            r = subprocess.run([os.path.join(BIN, "splinetree-" + args[0]), *args[1:], "-o", self.path(out)],
+                               capture_output=True, preexec_fn=limit)
+            err = r.stderr.decode()
+            self.assertEqual(r.returncode, 74, f"{args} {out}: {err}")
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+            self.assertIn(self.path(out), err)
+            self.assertEqual(sorted(os.listdir(self.dir)), ["in.png", "in.spt"], out)
+
     def test_question_marks_in_image_names(self):
         # OpenImageIO 2.4 reads "a?k=v.png" as a name with options and refused "q?.png" outright.
         img = data.camera()[:32, :32]

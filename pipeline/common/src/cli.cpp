@@ -5,6 +5,7 @@
 #include <malloc.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <iostream>
 #include <new>
@@ -102,6 +103,9 @@ int run_tool(int argc, char** argv, const std::string& tool, const std::string& 
     }
     if (check_only) return kExitOk;
     keep_freed_memory();
+    // Past a file-size limit (ulimit -f) a write then fails with EFBIG, which the writers report
+    // (exit 74, the temporary file removed), instead of SIGXFSZ ending the process mid-write.
+    std::signal(SIGXFSZ, SIG_IGN);
     try {
         run(common);
         // What went to stdout (a report, JSON lines) must have arrived, or the run failed.

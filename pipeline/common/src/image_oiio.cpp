@@ -4,13 +4,16 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <limits>
 #include <string_view>
 #include <type_traits>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "image_backend.hpp"
@@ -320,6 +323,24 @@ void check_writable(const std::string& writer, const std::string& shown, std::ui
     }
 }
 
+// All of `bytes` into `file` (created or truncated), every write checked.
+void write_bytes(const std::string& file, const std::string& shown, const std::vector<unsigned char>& bytes) {
+    const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) fail(kExitCantCreate, shown + ": cannot create: " + std::strerror(errno));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            const int err = n < 0 ? errno : ENOSPC;
+            ::close(fd);
+            fail(kExitIo, shown + ": write failed: " + std::strerror(err));
+        }
+        done += std::size_t(n);
+    }
+    if (::close(fd) != 0) fail(kExitIo, shown + ": write failed: " + std::strerror(errno));
+}
+
 void write_raw(const std::string& file, const std::string& shown, std::uint32_t width, std::uint32_t height,
                int channels, std::uint8_t bit_depth, const std::vector<std::uint16_t>& samples,
                const ImageWriteOptions& how) {
@@ -353,6 +374,12 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     if (writer == "tiff" || writer == "openexr") spec.attribute("DateTime", reproducible_date_time());
     // The input's display orientation (a phone photo's EXIF tag): the pixels are kept as stored.
     if (orientation >= 2 && orientation <= 8) spec.attribute("Orientation", orientation);
+    // Writers that take an IOProxy encode into memory, and the bytes are written here with every
+    // write checked: OpenImageIO's PNG writer ignores a failed write (a full disk left a
+    // truncated file and a success).
+    std::vector<unsigned char> encoded;
+    OIIO::Filesystem::IOVecOutput memory(encoded);
+    const bool in_memory = output->supports("ioproxy") && output->set_ioproxy(&memory);
     if (!output->open(file, spec)) fail(kExitCantCreate, shown + ": cannot create: " + one_line(output->geterror()));
     bool ok;
     if (is_float_format) {
@@ -374,6 +401,7 @@ void write_raw(const std::string& file, const std::string& shown, std::uint32_t 
     }
     ok = output->close() && ok;
     if (!ok) fail(kExitIo, shown + ": write failed: " + one_line(output->geterror()));
+    if (in_memory) write_bytes(file, shown, encoded);
 }
 
 constexpr ImageBackend kBackend{kImageBackendAbi, read_raw, write_raw};
