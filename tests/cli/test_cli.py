@@ -277,6 +277,18 @@ class StageOptionsAndImages(Workdir):
         if out is not None:
             self.assertFalse(os.path.exists(out), "output left behind")
 
+    def test_skeletonizing_again_drops_the_splines_of_the_old_skeleton(self):
+        io.imsave(self.path("g.png"), data.camera()[::8, ::8], check_contrast=False)
+        st("tree", self.path("g.png"), "-o", self.path("t.spt"), "-q")
+        st("skeletonize", self.path("t.spt"), "-o", self.path("s.spt"), "-q")
+        st("fit-splines", self.path("s.spt"), "-o", self.path("f.spt"), "-q")
+        st("skeletonize", self.path("f.spt"), "-o", self.path("again.spt"), "--saliency", "5", "-q")
+        summary = json.loads(st("inspect", self.path("again.spt"), "--json").stdout)
+        self.assertEqual(summary["channels"][0]["spline_count"], 0, summary)
+        meta = json.loads(st("inspect", self.path("again.spt"), "--meta").stdout)
+        self.assertNotIn("fit-splines", meta["meta"]["stages"])
+        self.refused(["pack", self.path("again.spt"), "-o", self.path("p.spt")], 65, "fit-splines", self.path("p.spt"))
+
     def test_gray_is_recorded_in_meta(self):
         src = self.path("rgb.png")
         io.imsave(src, data.astronaut()[::8, ::8], check_contrast=False)

@@ -59,8 +59,12 @@ void skeletonize_document(Document& doc, const SkeletonizeParams& params, int th
             skel.node_branch_offset[node + 1] = std::uint32_t(skel.branch_point_offset.size() - 1);
         }
         channel.has_skeletons = true;
+        // Splines fitted to an earlier skeleton no longer match: fit-splines makes new ones.
+        channel.has_splines = false;
+        channel.splines = {};
     }
     doc.meta["stages"]["skeletonize"] = skeletonize_params_json(params);
+    if (doc.meta["stages"].contains("fit-splines")) doc.meta["stages"].erase("fit-splines");
 }
 
 }  // namespace spt
