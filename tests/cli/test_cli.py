@@ -891,6 +891,11 @@ class CommonCli(Workdir):
             r = st("inspect", spt, "--node", big, check=False)
             self.assertEqual(r.returncode, 64)
             self.assertIn(big, r.stderr.decode())
+        # Hex (and anything else but decimal digits) is refused: "0x8" was read as 8.
+        for args in (["inspect", spt, "--node", "0x5"], ["locate", spt, "0x10", "0"], ["tree", spt, "--connectivity", "0x8", "-o", "x.spt"]):
+            r = st(*args, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn("expected a decimal integer", r.stderr.decode())
 
     def test_inspect_nodes_prints_each_node_as_one_json_line(self):
         spt = self.lossless()

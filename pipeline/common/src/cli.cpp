@@ -27,10 +27,10 @@ void keep_freed_memory() {
     ::mallopt(M_TRIM_THRESHOLD, 64 << 20);
 }
 
-// CLI11 2.1 reads integers with strtoll(base 0): "010" would be octal 8, "09" an error, and a
-// number past 64 bits would be clamped. Every integer option reads decimal digits as decimal
-// (leading zeros dropped) and refuses one too large for 64 bits; the option's own type and
-// range checks follow.
+// CLI11 2.1 reads integers with strtoll(base 0): "010" would be octal 8, "0x8" hex 8, "09" an
+// error, and a number past 64 bits would be clamped. Every integer option takes decimal digits
+// only (leading zeros dropped, an optional sign) and refuses one too large for 64 bits; the
+// option's own type and range checks follow.
 void read_integers_as_decimal(CLI::App& app) {
     for (CLI::Option* option : app.get_options()) {
         const std::string type = option->get_type_name();
@@ -40,7 +40,7 @@ void read_integers_as_decimal(CLI::App& app) {
             [is_unsigned](std::string& value) -> std::string {
                 const std::size_t sign = !value.empty() && (value[0] == '-' || value[0] == '+') ? 1 : 0;
                 if (sign == value.size() || value.find_first_not_of("0123456789", sign) != std::string::npos)
-                    return {};  // not plain digits: CLI11's own reading (0x hex) or its error
+                    return "expected a decimal integer, got '" + value + "'";
                 const std::size_t first = value.find_first_not_of('0', sign);
                 const std::string digits = first == std::string::npos ? "0" : value.substr(first);
                 const std::string limit = is_unsigned ? "18446744073709551615"
