@@ -891,6 +891,13 @@ class CommonCli(Workdir):
             r = st("inspect", spt, "--node", big, check=False)
             self.assertEqual(r.returncode, 64)
             self.assertIn(big, r.stderr.decode())
+        # An empty output path: augment wrote "-0001.png", icicle said "no image writer".
+        for args in (["augment", spt, "-o", "", "-n", "2"], ["icicle", spt, "-o", ""], ["reconstruct", spt, "-o", ""],
+                     ["tree", spt, "-o", ""], ["edit", spt, "s.json", "--render", ""]):
+            r = st(*args, check=False)
+            self.assertEqual(r.returncode, 64, r.stderr)
+            self.assertIn(": an empty path", r.stderr.decode())
+        self.assertFalse(any(f.startswith("-0001") for f in os.listdir(self.dir) + os.listdir(os.getcwd())))
         # Hex (and anything else but decimal digits) is refused: "0x8" was read as 8.
         for args in (["inspect", spt, "--node", "0x5"], ["locate", spt, "0x10", "0"], ["tree", spt, "--connectivity", "0x8", "-o", "x.spt"]):
             r = st(*args, check=False)

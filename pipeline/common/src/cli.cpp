@@ -101,6 +101,12 @@ int run_tool(int argc, char** argv, const std::string& tool, const std::string& 
         std::cerr << "splinetree-" << tool << ": " << e.what() << " (see --help)\n";
         return kExitUsage;
     }
+    // An empty output path ('-o ""', often an unset shell variable) names no file.
+    for (const char* name : {"--output", "--render", "--report"})
+        if (const CLI::Option* o = app.get_option_no_throw(name); o != nullptr && o->count() > 0 && o->as<std::string>().empty()) {
+            std::cerr << "splinetree-" << tool << ": " << name << ": an empty path\n";
+            return kExitUsage;
+        }
     if (check_only) return kExitOk;
     keep_freed_memory();
     // Past a file-size limit (ulimit -f) a write then fails with EFBIG, which the writers report
