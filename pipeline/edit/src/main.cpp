@@ -114,11 +114,6 @@ std::function<void()> start_job(const spt::edit::Job& job, const std::vector<spt
 
 using spt::same_file;
 
-// The whole batch: the list and the scripts are read and checked first (a bad line is a usage
-// error before any job runs); then each job runs, a failing one reported on one line while the
-// rest go on. The exit code is the first failure's. With more than one thread, a job's image
-// is written (one core) while the next job is read and edited (another), unless that job
-// reads what this one writes.
 // An output named like a script would replace the script: refused before any work.
 void refuse_over_scripts(const std::vector<std::string>& scripts, std::initializer_list<std::string> outputs,
                          const std::string& where = "") {
@@ -128,6 +123,11 @@ void refuse_over_scripts(const std::vector<std::string>& scripts, std::initializ
                 spt::fail(spt::kExitUsage, where + out + ": names the edit script " + script + " (it would be replaced)");
 }
 
+// The whole batch: the list and the scripts are read and checked first (a bad line is a usage
+// error before any job runs); then each job runs, a failing one reported on one line while the
+// rest go on. The exit code is the first failure's. With more than one thread, a job's image
+// is written (one core) while the next job is read and edited (another), unless that job
+// reads what this one writes.
 void run_batch(const std::string& list, const std::vector<std::string>& script_paths, const spt::CommonOptions& common,
                const BatchOptions& o) {
     if ((list == "-") + std::count(script_paths.begin(), script_paths.end(), "-") > 1)
