@@ -636,6 +636,15 @@ class InputsAndIdentity(Workdir):
         second = subprocess.run(private, capture_output=True, text=True, env=dict(os.environ, PATH="/usr/bin:/bin"))
         self.assertEqual(ran_lines(second.stderr), [f"encode {self.path('img', 'camera.png')}"], second.stderr)
 
+    def test_naming_the_default_preset_is_the_same_step(self):
+        write_images(self.path("img"), NAMES[:1], size=48)
+        make(self.path("img"), "--out", self.path("out"), "-q")
+        again = make(self.path("img"), "--out", self.path("out"), "--preset", "paper")
+        self.assertIn("nothing to do", again.stderr)
+        direct = self.path("direct.spt")
+        subprocess.run([os.path.join(BIN, "splinetree-encode"), self.path("img", "camera.png"), "-o", direct, "-q"], check=True)
+        self.assertTrue(filecmp.cmp(direct, self.path("out", "camera.spt"), shallow=False))
+
     def test_one_key_per_parameter_value(self):
         write_images(self.path("img"), NAMES[:1])
         doc = {"inputs": ["img"], "output": "out", "encode": {"preset": "compact", "tolerance": 1}}

@@ -390,7 +390,11 @@ std::vector<Image> expand_inputs(const Manifest& m) {
             fail(kExitUsage, prefix + "inputs " + it->second + " and " + im.path + " share the name '" + im.name +
                                  "' (their outputs would collide)");
     }
-    for (auto& im : images) check_options(im.encode, where, im.path + ": encode");
+    for (auto& im : images) {
+        check_options(im.encode, where, im.path + ": encode");
+        // The paper preset is encode's default: naming it is the same step (one cache key).
+        if (const auto p = im.encode.find("preset"); p != im.encode.end() && *p == "paper") im.encode.erase(p);
+    }
     return images;
 }
 
