@@ -532,6 +532,20 @@ class ImageFormatLimits(Workdir):
                          sorted(["ga.png", "ga.spt", "g16.png", "g16.spt", "wide.tif", "wide.spt", "wide.exr",
                                  "again.spt", "g16.tif"]))
 
+    def test_pnm_extensions_say_what_the_file_holds(self):
+        # The PNM writer picks P5 or P6 by the channel count: a colour .pgm was a P6 file.
+        io.imsave(self.path("g.png"), data.camera()[::8, ::8], check_contrast=False)
+        io.imsave(self.path("c.png"), data.astronaut()[::8, ::8], check_contrast=False)
+        for name in ("g", "c"):
+            st("tree", self.path(name + ".png"), "--lossless", "-o", self.path(name + ".spt"), "-q")
+        for src, out, needle in (("g", "x.ppm", "PPM holds colour images"), ("c", "x.pgm", "PGM holds gray images"),
+                                 ("g", "x.pbm", "PBM holds 1-bit bitmaps")):
+            self.fails(["reconstruct", self.path(src + ".spt"), "-o", self.path(out)], 64, needle)
+            self.assertFalse(os.path.exists(self.path(out)))
+        for src, out, magic in (("g", "ok.pgm", b"P5"), ("c", "ok.ppm", b"P6"), ("g", "ok.pnm", b"P5"), ("c", "ok.pnm", b"P6")):
+            st("reconstruct", self.path(src + ".spt"), "--source", "tree", "-o", self.path(out))
+            self.assertEqual(read_bytes(self.path(out))[:2], magic, out)
+
     def test_sides_past_a_writers_limit_are_refused_before_writing(self):
         # libjpeg ended the process (exit 1, a bare line, a temporary file left behind) on a side
         # past 65500; libpng printed its own lines past 1,000,000.

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <limits>
 #include <string_view>
 #include <type_traits>
@@ -312,6 +313,15 @@ void check_writable(const std::string& writer, const std::string& shown, std::ui
     if (from_float) fail(kExitUsage, shown + ": a float image needs .exr (" + writer + " would clip its range)");
     if (has_alpha || channels == 2 || channels == 4)
         fail(kExitUsage, shown + ": " + writer + " output would drop or garble the alpha channel" + use);
+    if (writer == "pnm") {
+        // The PNM writer picks P5 (gray) or P6 (colour) by the channel count, whatever the
+        // extension says: a colour .pgm or a gray .ppm would be the other kind under its name.
+        std::string ext = std::filesystem::path(shown).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (ext == ".pbm") fail(kExitUsage, shown + ": PBM holds 1-bit bitmaps: write .pgm (gray) or .ppm (colour)");
+        if (ext == ".pgm" && channels != 1) fail(kExitUsage, shown + ": PGM holds gray images, and this one is colour: write .ppm");
+        if (ext == ".ppm" && channels != 3) fail(kExitUsage, shown + ": PPM holds colour images, and this one is gray: write .pgm");
+    }
     if (bit_depth == 16) {
         // OpenImageIO before 2.5 garbles 16-bit PNM samples on write (most pixels off, some by
         // the full range).
