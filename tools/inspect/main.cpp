@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
                 std::cout << spt::json_line(spt::container_meta_json(doc), json ? 2 : -1) << "\n";
                 return;
             }
-            if (nodes_option->count() > 0 && node_list.empty()) spt::fail(spt::kExitUsage, name + ": --nodes: an empty node list");
+            spt::refuse_empty_node_list(*nodes_option, name);
             if (node >= 0 || nodes_option->count() > 0) {
                 if (doc.channels.empty()) spt::fail(spt::kExitUsage, name + ": the container has no channels");
                 spt::naming_file(name, [&] {

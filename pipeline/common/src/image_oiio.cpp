@@ -20,6 +20,7 @@
 #include "image_backend.hpp"
 #include "spt/errors.hpp"
 #include "spt/oiio_read_name.hpp"
+#include "spt/staged_file.hpp"
 
 namespace spt {
 namespace {
@@ -337,16 +338,10 @@ void check_writable(const std::string& writer, const std::string& shown, std::ui
 void write_bytes(const std::string& file, const std::string& shown, const std::vector<unsigned char>& bytes) {
     const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0) fail(kExitCantCreate, shown + ": cannot create: " + std::strerror(errno));
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-            const int err = n < 0 ? errno : ENOSPC;
-            ::close(fd);
-            fail(kExitIo, shown + ": write failed: " + std::strerror(err));
-        }
-        done += std::size_t(n);
+    if (!write_all(fd, bytes.data(), bytes.size())) {
+        const int err = errno;
+        ::close(fd);
+        fail(kExitIo, shown + ": write failed: " + std::strerror(err));
     }
     if (::close(fd) != 0) fail(kExitIo, shown + ": write failed: " + std::strerror(errno));
 }

@@ -439,10 +439,6 @@ std::string fmt_ms(double ms) {
     return b;
 }
 
-}  // namespace
-
-namespace {
-
 // An exclusive flock held for the run (released when the descriptor closes, also on a crash).
 class OutputLock {
 public:

@@ -49,9 +49,7 @@ int main(int argc, char** argv) {
         [&](const spt::CommonOptions& common) {
             spt::refuse_output_over_input(input, output);
             const std::string shown = spt::shown_path(input);
-            for (const char* list : {"--nodes", "--highlight"})
-                if (cli->get_option(list)->count() > 0 && cli->get_option(list)->as<std::string>().empty())
-                    spt::fail(spt::kExitUsage, shown + ": " + list + ": an empty node list");
+            for (const char* list : {"--nodes", "--highlight"}) spt::refuse_empty_node_list(*cli->get_option(list), shown);
             auto start = Clock::now();
             const spt::Document doc = spt::read_container(input);
             spt::naming_file(input, [&] { spt::require_pixels(doc); });

@@ -26,6 +26,13 @@ inline void refuse_output_over_input(const std::string& input, const std::string
         fail(kExitUsage, output + ": -o names the input file (it would be replaced)");
 }
 
+// A node-list option given with nothing in it ("--nodes ''"): refused, not read as "no list".
+// `shown`: the container's name for the message.
+inline void refuse_empty_node_list(const CLI::Option& option, const std::string& shown) {
+    if (option.count() > 0 && option.as<std::string>().empty())
+        fail(kExitUsage, shown + ": " + option.get_name() + ": an empty node list");
+}
+
 // "splinetree-TOOL VERSION (container format ...)", what --version prints.
 std::string version_text(const std::string& tool);
 
